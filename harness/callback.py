@@ -1,0 +1,299 @@
+"""The harness spring law as a MuJoCo ``mjcb_passive`` callback, native and pure Python.
+
+A joint carries a harness cubic spring when its user data starts with `SPRING_TAG`::
+
+    jnt_user[j] = [SPRING_TAG, k, k * Lambda, z_offset]
+
+and then gets the passive force ``-(k Z + k Lambda Z**3)`` with ``Z = qpos + z_offset`` on its
+dof. Only scalar joints (slide, hinge) are served; models without the tag (``nuser_jnt < 4``
+or the tag absent) are left untouched, so a callback left installed cannot corrupt them.
+
+The native version is a numba ``cfunc``; it reads ``mjModel``/``mjData`` through raw
+pointers, at byte offsets found once per process by scanning probe models for values the
+Python bindings also expose (`struct_offsets`).
+
+MuJoCo has one global ``mjcb_passive``. `native_callback` and `python_callback` are
+reference-counted context managers around it: the first user installs, the last one out
+restores whatever was there before. Order of use::
+
+    model = spec.compile()        # 1. compile first: compilation runs the pipeline, and a
+                                  #    callback installed then would see a half-built model
+    with native_callback():       # 2. then install
+        data = mujoco.MjData(model)
+        mujoco.mj_step(model, data)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import dataclasses
+import enum
+import threading
+from collections.abc import Iterator
+
+import mujoco
+import numpy as np
+
+SPRING_TAG = 7.0203e7
+"""First ``jnt_user`` entry of a harness spring: a value no hand-written user data has by chance."""
+
+USER_SIZE = 4
+"""``jnt_user`` entries a harness spring needs: tag, k, k*Lambda, z_offset."""
+
+_SCALAR_JOINTS = (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
+
+
+class CallbackKind(enum.Enum):
+    NATIVE = "native"
+    PYTHON = "python"
+
+
+@dataclasses.dataclass(frozen=True)
+class StructOffsets:
+    """Byte offsets of the fields the native callback reads.
+
+    ``nuser_jnt`` and ``njnt`` are ``mjtSize`` (int64); the others are pointers.
+    """
+
+    nuser_jnt: int
+    njnt: int
+    jnt_type: int
+    jnt_qposadr: int
+    jnt_dofadr: int
+    jnt_user: int
+    qpos: int
+    qfrc_passive: int
+
+
+def _words(address: int, nwords: int) -> np.ndarray:
+    return np.ctypeslib.as_array((ctypes.c_int64 * nwords).from_address(address))
+
+
+def _pointer_offset(address: int, value: int, limit_words: int) -> int:
+    """Byte offset of the struct field holding the array pointer ``value``.
+
+    Other fields can hold the same address, always earlier in the struct: empty arrays point
+    where the next array starts, and mjData.buffer (followed by arena) equals mjData.qpos. The
+    field is therefore the last match within a few words of the first one; the pointer block
+    runs on for hundreds of fields past the ones read here, so the window stays inside it.
+    Reads in growing chunks and stops at the first match, never far past the field.
+    """
+    start, chunk = 0, 256
+    while start < limit_words:
+        stop = min(start + chunk, limit_words)
+        hits = np.flatnonzero(_words(address + 8 * start, stop - start) == value)
+        if hits.size:
+            first = start + int(hits[0])
+            window = _words(address + 8 * first, _ALIAS_WINDOW)
+            return 8 * (first + int(np.flatnonzero(window == value)[-1]))
+        start, chunk = stop, 2 * chunk
+    raise RuntimeError(f"pointer {value:#x} not found in the first {8 * limit_words} bytes of the struct")
+
+
+def _probe(nbodies: int, nuser: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    # A chain of ball-jointed bodies: njnt, nq = 4 njnt, nv = 3 njnt, nbody and ngeom all differ,
+    # so a count field is not confused with its neighbours.
+    body = "<body><joint type='ball'/><geom size='.1'/><geom size='.1'/>{}</body>"
+    tree = "{}"
+    for _ in range(nbodies):
+        tree = tree.format(body)
+    xml = f"<mujoco><size nuser_jnt='{nuser}'/><worldbody>{tree.format('')}</worldbody></mujoco>"
+    model = mujoco.MjModel.from_xml_string(xml)
+    return model, mujoco.MjData(model)
+
+
+# The sizes block opens mjModel; mjModel is a few kB; mjData holds ~160 kB of solver statistics before its pointers.
+_COUNT_WORDS = 512
+_MODEL_WORDS = 1 << 13
+_DATA_WORDS = 1 << 16
+# Words after a pointer's first match searched for a later alias of it.
+_ALIAS_WINDOW = 16
+
+
+def _locate() -> StructOffsets:
+    probes = [_probe(3, 7), _probe(5, 11)]
+    offsets: dict[str, int] = {}
+    for name in ("njnt", "nuser_jnt"):
+        # A count can coincide with another count in one probe; the two probes disagree on all
+        # but the right offset.
+        common = set(range(0, 8 * _COUNT_WORDS, 8))
+        for model, _ in probes:
+            words = _words(model._address, _COUNT_WORDS)
+            common &= set((8 * np.flatnonzero(words == getattr(model, name))).tolist())
+        if len(common) != 1:
+            raise RuntimeError(f"mjModel.{name}: expected one offset, found {sorted(common)}")
+        offsets[name] = common.pop()
+    model, data = probes[0]
+    for name in ("jnt_type", "jnt_qposadr", "jnt_dofadr", "jnt_user"):
+        offsets[name] = _pointer_offset(model._address, getattr(model, name).ctypes.data, _MODEL_WORDS)
+    for name in ("qpos", "qfrc_passive"):
+        offsets[name] = _pointer_offset(data._address, getattr(data, name).ctypes.data, _DATA_WORDS)
+    result = StructOffsets(**offsets)
+    for model, data in probes:
+        _verify(result, model, data)
+    return result
+
+
+def _verify(offsets: StructOffsets, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    def word(address: int, offset: int) -> int:
+        return int(_words(address + offset, 1)[0])
+
+    expected_model = {
+        "nuser_jnt": model.nuser_jnt,
+        "njnt": model.njnt,
+        "jnt_type": model.jnt_type.ctypes.data,
+        "jnt_qposadr": model.jnt_qposadr.ctypes.data,
+        "jnt_dofadr": model.jnt_dofadr.ctypes.data,
+        "jnt_user": model.jnt_user.ctypes.data,
+    }
+    expected_data = {"qpos": data.qpos.ctypes.data, "qfrc_passive": data.qfrc_passive.ctypes.data}
+    for name, value in expected_model.items():
+        if word(model._address, getattr(offsets, name)) != value:
+            raise RuntimeError(f"mjModel.{name} offset {getattr(offsets, name)} does not verify")
+    for name, value in expected_data.items():
+        if word(data._address, getattr(offsets, name)) != value:
+            raise RuntimeError(f"mjData.{name} offset {getattr(offsets, name)} does not verify")
+
+
+_offsets: StructOffsets | None = None
+_native = None
+_build_lock = threading.Lock()
+
+
+def struct_offsets() -> StructOffsets:
+    """The verified byte offsets, found on first call."""
+    global _offsets
+    with _build_lock:
+        if _offsets is None:
+            _offsets = _locate()
+        return _offsets
+
+
+def _compile(offsets: StructOffsets):
+    from llvmlite import ir
+    from numba import cfunc, types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def load_int64(typingctx, base, offset):
+        def codegen(context, builder, signature, args):
+            address = builder.gep(args[0], [args[1]])
+            return builder.load(builder.bitcast(address, ir.IntType(64).as_pointer()))
+
+        return types.int64(types.voidptr, types.intp), codegen
+
+    def pointer_loader(element):
+        @intrinsic
+        def load_pointer(typingctx, base, offset):
+            result = types.CPointer(element)
+
+            def codegen(context, builder, signature, args):
+                address = builder.gep(args[0], [args[1]])
+                pointer_type = context.get_value_type(result)
+                return builder.load(builder.bitcast(address, pointer_type.as_pointer()))
+
+            return result(types.voidptr, types.intp), codegen
+
+        return load_pointer
+
+    load_doubles = pointer_loader(types.float64)
+    load_ints = pointer_loader(types.int32)
+    nuser_at, njnt_at, user_at, type_at = offsets.nuser_jnt, offsets.njnt, offsets.jnt_user, offsets.jnt_type
+    qposadr_at, dofadr_at, qpos_at, qfrc_at = offsets.jnt_qposadr, offsets.jnt_dofadr, offsets.qpos, offsets.qfrc_passive
+    tag, slide, hinge = SPRING_TAG, _SCALAR_JOINTS[0], _SCALAR_JOINTS[1]
+
+    # Offsets are compile-time constants of this closure; no on-disk cache, so a different
+    # MuJoCo build can never run code compiled for another layout.
+    @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
+    def passive(m, d):
+        nuser = load_int64(m, nuser_at)
+        if nuser < 4:
+            return
+        njnt = load_int64(m, njnt_at)
+        user = load_doubles(m, user_at)
+        jtype = load_ints(m, type_at)
+        qposadr = load_ints(m, qposadr_at)
+        dofadr = load_ints(m, dofadr_at)
+        qpos = load_doubles(d, qpos_at)
+        qfrc = load_doubles(d, qfrc_at)
+        for j in range(njnt):
+            u = j * nuser
+            if user[u] != tag or (jtype[j] != slide and jtype[j] != hinge):
+                continue
+            z = qpos[qposadr[j]] + user[u + 3]
+            qfrc[dofadr[j]] -= user[u + 1] * z + user[u + 2] * (z * z * z)
+
+    return passive
+
+
+def native_passive():
+    """The compiled callback (a numba ``CFunc``); install its ``.ctypes``, never the object."""
+    global _native
+    offsets = struct_offsets()
+    with _build_lock:
+        if _native is None:
+            _native = _compile(offsets)
+        return _native
+
+
+def python_passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    """The same law as the native callback, in Python through the bindings (benchmark only)."""
+    if m.nuser_jnt < USER_SIZE:
+        return
+    for j in range(m.njnt):
+        user = m.jnt_user[j]
+        if user[0] != SPRING_TAG or m.jnt_type[j] not in _SCALAR_JOINTS:
+            continue
+        z = d.qpos[m.jnt_qposadr[j]] + user[3]
+        d.qfrc_passive[m.jnt_dofadr[j]] -= user[1] * z + user[2] * z**3
+
+
+class _Installation:
+    """Who holds the global mjcb_passive, and how many times."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.count = 0
+        self.kind: CallbackKind | None = None
+        self.previous = None
+
+    @contextlib.contextmanager
+    def hold(self, kind: CallbackKind) -> Iterator[None]:
+        # Build outside the lock: the first numba compilation takes a second or so.
+        target = native_passive().ctypes if kind is CallbackKind.NATIVE else python_passive
+        with self.lock:
+            if self.count and self.kind is not kind:
+                raise RuntimeError(f"the {self.kind.value} passive callback is installed; cannot install {kind.value}")
+            if self.count == 0:
+                self.previous = mujoco.get_mjcb_passive()
+                mujoco.set_mjcb_passive(target)
+                self.kind = kind
+            self.count += 1
+        try:
+            yield
+        finally:
+            with self.lock:
+                self.count -= 1
+                if self.count == 0:
+                    mujoco.set_mjcb_passive(self.previous)
+                    self.kind, self.previous = None, None
+
+
+_installation = _Installation()
+
+
+def native_callback() -> contextlib.AbstractContextManager[None]:
+    """Hold the native harness callback installed for the ``with`` block (compile models first)."""
+    return _installation.hold(CallbackKind.NATIVE)
+
+
+def python_callback() -> contextlib.AbstractContextManager[None]:
+    """Hold the pure-Python harness callback installed for the ``with`` block (benchmark only)."""
+    return _installation.hold(CallbackKind.PYTHON)
+
+
+def installed_callback_count() -> int:
+    """How many ``with`` blocks currently hold a harness callback (0: none installed by us)."""
+    with _installation.lock:
+        return _installation.count

@@ -1,0 +1,133 @@
+"""Reference integrator of the massless-junction DAE (5)-(6), exact in the junction.
+
+The algebraic balance (6) says every spring carries the chain force F, so the elongations
+are explicit functions z_i(F) (closed-form inverse of each law) and x = X(F) = sum_i z_i(F).
+Taking F itself as the coordinate turns the index-1 DAE into the ODE
+
+    dF/dtau = v / X'(F),       dv/dtau = -F,
+
+whose every state satisfies (6) by construction: the junction residual is round-off, and no
+tiny mass or Newton iteration enters the right-hand side. It is integrated by DOP853 at
+rtol = 1e-12 with a step cap (an uncapped step was seen to jump across the region where
+the cubic terms switch on and fool the error estimate, with energy jumps of ~1e-9 per period).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy import integrate
+
+from harness.exact import Amplitude, amplitude, period
+from harness.params import OscillatorParams
+from harness.springs import SeriesChain
+from harness.trajectory import Trajectory
+
+#: Default relative tolerance; DOP853 then holds energy to ~1e-13 over 10 periods (test_reference).
+REFERENCE_RTOL = 1e-12
+#: Steps per exact period at least (the step cap): 64 left energy errors of 1e-10 at x0 = 3,
+#: Fig. 2(a) springs; 128 gives 8e-12 (tests/test_reference.py).
+MIN_STEPS_PER_PERIOD = 128
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferenceSolution:
+    """The reference solution on [0, t_end]; satisfies `harness.trajectory.Solution`.
+
+    Attributes
+    ----------
+    chain : SeriesChain
+        The springs, in units of k_e.
+    turning : Amplitude
+        Energy and turning point of the motion.
+    exact_period : float
+        The period by quadrature (`harness.exact.period`).
+    t_end : float
+    nfev : int
+        Right-hand-side evaluations used.
+    """
+
+    chain: SeriesChain
+    turning: Amplitude
+    exact_period: float
+    t_end: float
+    nfev: int
+    _dense: integrate.OdeSolution = dataclasses.field(repr=False)
+    source: str = "reference"
+
+    def evaluate(self, t) -> Trajectory:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        force, v = self._dense(t)
+        z = self.chain.elongations(force)
+        signals = {f"z{i + 1}": zi for i, zi in enumerate(z)}
+        signals["x"] = np.sum(z, axis=0)
+        signals["v"] = v
+        signals["energy"] = 0.5 * v * v + self.chain.potential(z)
+        return Trajectory(self.source, t, signals)
+
+    def junction_residual(self, t) -> np.ndarray:
+        """|c_1 f_1(z_1) - c_2 f_2(z_2)|, balance (6) in units of k_e L, at the times ``t``."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        force, _ = self._dense(t)
+        z = self.chain.elongations(force)
+        forces = [c * s.force(zi) for c, s, zi in zip(self.chain.stiffnesses, self.chain.springs, z)]
+        return np.max(np.abs(np.array(forces) - forces[-1]), axis=0)
+
+
+def oscillator_chain(params: OscillatorParams) -> SeriesChain:
+    return SeriesChain.cubic(params.stiffnesses, params.alphas)
+
+
+def solve_reference(
+    chain: SeriesChain,
+    *,
+    x0: float,
+    v0: float,
+    t_end: float,
+    rtol: float = REFERENCE_RTOL,
+) -> ReferenceSolution:
+    """Integrate the massless-junction motion from the body state (x0, v0) to ``t_end``.
+
+    Parameters
+    ----------
+    chain : SeriesChain
+        The springs.
+    x0, v0 : float
+        Initial body displacement and velocity (dimensionless).
+    t_end : float
+        End time, tau > 0.
+    rtol : float
+        Relative tolerance of DOP853; the absolute one is rtol times the amplitude scale.
+    """
+    if not t_end > 0.0:
+        raise ValueError(f"t_end must be > 0, got {t_end!r}")
+    turning = amplitude(chain, x0=x0, v0=v0)
+    exact_period = period(chain, turning)
+    force0 = chain.force_at(x0)
+
+    def rhs(_t: float, y: np.ndarray) -> list[float]:
+        force = float(y[0])
+        return [y[1] / chain.compliance(chain.elongations(force)), -force]
+
+    scale = max(turning.force, abs(v0), 1e-300)
+    result = integrate.solve_ivp(
+        rhs,
+        (0.0, t_end),
+        [force0, v0],
+        method="DOP853",
+        rtol=rtol,
+        atol=rtol * scale,
+        max_step=exact_period / MIN_STEPS_PER_PERIOD,
+        dense_output=True,
+    )
+    if not result.success:
+        raise RuntimeError(f"reference integration failed: {result.message}")
+    return ReferenceSolution(
+        chain=chain,
+        turning=turning,
+        exact_period=exact_period,
+        t_end=t_end,
+        nfev=result.nfev,
+        _dense=result.sol,
+    )

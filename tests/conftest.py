@@ -1,0 +1,24 @@
+"""Shared fixtures: the paper's two oscillator cases and their reference solutions."""
+
+import pytest
+
+from harness import msm
+from harness.params import PRESETS
+from harness.reference import oscillator_chain, solve_reference
+
+
+@pytest.fixture(scope="session", params=["fig2a", "fig2b"])
+def preset_case(request):
+    return PRESETS[request.param]
+
+
+@pytest.fixture(scope="session")
+def preset_reference(preset_case):
+    """10 exact periods of the reference from the preset's (31)-(32) initial state."""
+    params = preset_case.params
+    state = msm.initial_state(params, preset_case.initial)
+    chain = oscillator_chain(params)
+    from harness import exact
+
+    period = exact.period(chain, exact.amplitude(chain, x0=state.z0, v0=state.v0))
+    return solve_reference(chain, x0=state.z0, v0=state.v0, t_end=10 * period)

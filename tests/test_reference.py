@@ -1,0 +1,78 @@
+"""The reference integrator of the DAE (5)-(6) against exact results and against IDA."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from harness import exact
+from harness.ida import solve_oscillator_ida
+from harness.metrics import measured_period
+from harness.params import OscillatorParams
+from harness.reference import oscillator_chain, solve_reference
+
+GRID = list(itertools.product((0.0, 0.8, 1.9), (0.0, 1.4), (0.1, 1.0, 8.0), (0.05, 0.3)))
+
+
+def _reference(params, x0, v0=0.0, periods=10):
+    chain = oscillator_chain(params)
+    period = exact.period(chain, exact.amplitude(chain, x0=x0, v0=v0))
+    return solve_reference(chain, x0=x0, v0=v0, t_end=periods * period)
+
+
+@pytest.mark.parametrize(("alpha1", "alpha2", "lam", "b0"), GRID)
+def test_measured_period_equals_quadrature_period(alpha1, alpha2, lam, b0):
+    # b0 sets the amplitude of z2 as in (30): x0 = b0 (1 + lam).
+    solution = _reference(OscillatorParams(lam, alpha1, alpha2), x0=b0 * (1 + lam))
+    measured = measured_period(solution)
+    # 1e-10 is the acceptance bound; measured here up to ~1e-13 (DOP853 at rtol 1e-12).
+    assert abs(measured - solution.exact_period) <= 1e-10 * solution.exact_period
+
+
+def test_linear_springs_give_the_harmonic_solution_exactly():
+    params = OscillatorParams(lam=2.0, alpha1=0.0, alpha2=0.0)
+    solution = _reference(params, x0=0.3, v0=0.4)
+    assert solution.exact_period == pytest.approx(2 * math.pi, rel=1e-14)
+    t = np.linspace(0, solution.t_end, 5001)
+    x = 0.3 * np.cos(t) + 0.4 * np.sin(t)
+    trajectory = solution.evaluate(t)
+    # Global error of DOP853 at rtol 1e-12 over 10 periods: ~1e-12 of the amplitude 0.5.
+    assert np.max(np.abs(trajectory["x"] - x)) <= 1e-10
+    assert np.max(np.abs(trajectory["z2"] - x / 3.0)) <= 1e-10
+
+
+@pytest.mark.parametrize("x0", [0.55, 0.9, 3.0])
+def test_energy_is_conserved_and_the_junction_balanced(x0):
+    # x0 = 3 is far into the cubic regime, where an uncapped step was seen to jump across the
+    # region where the cubic terms switch on (energy jumps ~1e-9 per period).
+    solution = _reference(OscillatorParams(lam=8.0, alpha1=0.8, alpha2=1.4), x0=x0)
+    t = np.linspace(0, solution.t_end, 20001)
+    energy = solution.evaluate(t)["energy"]
+    assert np.max(np.abs(energy - solution.turning.energy)) <= 1e-10
+    assert np.max(solution.junction_residual(t)) <= 1e-12
+
+
+@pytest.mark.parametrize(("lam", "alpha1", "alpha2", "x0"), [(8.0, 0.8, 1.4, 0.614), (0.1, 1.9, 1.4, 0.568)])
+def test_reference_agrees_with_sundials_ida_over_ten_periods(lam, alpha1, alpha2, x0):
+    params = OscillatorParams(lam, alpha1, alpha2)
+    solution = _reference(params, x0=x0)
+    t = np.linspace(0, solution.t_end, 2001)
+    # IDA (BDF) at rtol 1e-13 was measured at ~1e-10 global error over 10 periods (tests/test_ida.py).
+    ida = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=t, rtol=1e-13, atol=1e-15)
+    ours = solution.evaluate(t)
+    for name in ("x", "z1", "z2", "v"):
+        assert np.max(np.abs(ours[name] - ida[name])) <= 1e-9, name
+
+
+def test_quadrature_period_tends_to_two_pi_with_the_lindstedt_correction():
+    # Small amplitude: x'' + x + beta x^3 ~ 0 with beta = (alpha2 + alpha1 lam^3)/(1+lam)^3,
+    # so T = 2 pi (1 - 3 beta A^2 / 8 + O(A^4)).
+    lam, alpha1, alpha2 = 1.0, 0.8, 1.4
+    chain = oscillator_chain(OscillatorParams(lam, alpha1, alpha2))
+    beta = (alpha2 + alpha1 * lam**3) / (1 + lam) ** 3
+    for amplitude in (1e-2, 2e-2):
+        turning = exact.amplitude(chain, x0=amplitude, v0=0.0)
+        lindstedt = 2 * math.pi * (1 - 3 * beta * amplitude**2 / 8)
+        # The neglected term is O(A^4) ~ 2 pi beta^2 A^4: 1e-8 at A = 0.02.
+        assert abs(exact.period(chain, turning) - lindstedt) <= 2 * math.pi * beta**2 * amplitude**4 * 2
