@@ -1,0 +1,91 @@
+"""`harness run oscillator` end to end: JSON summary, recording read back, no callback left."""
+
+import contextlib
+import io
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from harness import callback
+from harness.cli import main
+from harness.recording import read_recording, series_path
+
+
+@pytest.fixture(scope="module")
+def fig2b_run(tmp_path_factory):
+    """(out, summary, stderr) of one short Fig. 2(b) run with --json."""
+    out = tmp_path_factory.mktemp("out")
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        status = main(["run", "oscillator", "--preset", "fig2b", "--periods", "2", "--out", str(out), "--json"])
+    assert status == 0
+    return out, json.loads(stdout.getvalue()), stderr.getvalue()  # stdout holds only the JSON
+
+
+def test_json_summary_has_the_documented_keys_and_sane_values(fig2b_run):
+    out, summary, stderr = fig2b_run
+    assert "period (exact" in stderr  # the table went to stderr
+    assert set(summary["params"]) >= {"lam", "alpha1", "alpha2"}
+    assert set(summary["period"]) >= {"exact", "reference", "msm", "mujoco"}
+    for source in ("msm", "mujoco"):
+        assert set(summary["errors"][source]) == {"x", "z1", "z2"}
+        assert set(summary["first_period_errors"][source]) == {"x", "z1", "z2"}
+    for key in ("waveform_errors", "msm_applicable", "msm_reason", "fast_mode_amplitude", "flags", "provenance"):
+        assert key in summary
+    assert {"harness", "mujoco", "numpy", "scipy", "integrator", "h", "mu", "units"} <= set(summary["provenance"])
+    assert summary["recording"] == str(out / "fig2b.rrd")
+    # The reference period is the quadrature's to 1e-10 (tests/test_reference.py).
+    assert summary["period"]["reference"] == pytest.approx(summary["period"]["exact"], rel=1e-10)
+    # Fig. 2(b) at mu = 1e-4: junction-inertia error ~4e-6 over 2 periods; 1e-4 is far above it
+    # and far below any real mistake (amplitude 0.57).
+    assert summary["errors"]["mujoco"]["x"] < 1e-4
+    assert summary["msm_applicable"] is True
+    assert not (out / "MUJOCO_LOG.TXT").exists()
+
+
+def test_recording_reads_back_what_the_run_computed(fig2b_run):
+    out, summary, _ = fig2b_run
+    contents = read_recording(out / "fig2b.rrd")
+    t, x_mujoco = contents.series[series_path("signals", "x", "mujoco")]
+    _, x_reference = contents.series[series_path("signals", "x", "reference")]
+    _, error = contents.series[series_path("errors", "x", "mujoco")]
+    np.testing.assert_array_equal(error, x_mujoco - x_reference)
+    assert t[0] == 0.0 and np.all(np.diff(t) > 0)
+    assert "fig2b" in contents.markdown
+    assert np.max(np.abs(error)) == pytest.approx(summary["errors"]["mujoco"]["x"], rel=1e-12)
+
+
+def test_no_callback_is_left_installed_after_runs_and_refusals(tmp_path, capsys):
+    assert main(["run", "oscillator", "--periods", "1", "--out", str(tmp_path)]) == 0
+    assert main(["run", "oscillator", "--dt", "9", "--out", str(tmp_path / "x")]) == 2
+    assert callback.installed_callback_count() == 0
+    assert mujoco.get_mjcb_passive() is None
+
+
+def test_msm_not_applicable_beyond_the_fold_and_the_run_goes_on(tmp_path, capsys):
+    argv = ["run", "oscillator", "--preset", "fig2a", "--set", "z0=0.7", "--periods", "1", "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["msm_applicable"] is False
+    assert "fold" in summary["msm_reason"]
+    assert summary["errors"]["msm"] == {"x": None, "z1": None, "z2": None}
+    assert summary["errors"]["mujoco"]["x"] is not None
+    assert "msm_not_applicable" in [flag["kind"] for flag in summary["flags"]]
+
+
+def test_view_without_display_says_so_in_one_line(fig2b_run, monkeypatch, capsys):
+    out, _, _ = fig2b_run
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", str(out / "fig2b.rrd")]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "no display" in line and "--web" in line and "\n" not in line
+
+
+def test_view_refuses_an_unreadable_recording(tmp_path, capsys):
+    bad = tmp_path / "bad.rrd"
+    bad.write_bytes(b"not a recording")
+    assert main(["view", str(bad), "--web"]) == 2
+    assert capsys.readouterr().err.startswith("harness: error: cannot read recording")
