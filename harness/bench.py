@@ -1,0 +1,114 @@
+"""``harness bench``: speed ratios measured side by side in one run.
+
+The machines are noisy (2 shared cores), so every figure is a ratio of runs interleaved in
+the same process, each side timed several times and the median taken.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from harness import exact, msm
+from harness.mujoco_options import MujocoOptions, Stiffness
+from harness.params import PRESETS
+from harness.reference import oscillator_chain, solve_reference
+
+ROUNDS = 5
+
+
+def _interleaved_medians(runs: dict[str, Callable[[], float]], rounds: int = ROUNDS) -> dict[str, float]:
+    """Median of each run's returned figure, the runs alternated ``rounds`` times."""
+    figures: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(rounds):
+        for name, run in runs.items():
+            figures[name].append(run())
+    return {name: statistics.median(values) for name, values in figures.items()}
+
+
+def _timed(function: Callable[[], object]) -> float:
+    started = time.perf_counter()
+    function()
+    return time.perf_counter() - started
+
+
+def step_rates() -> dict[str, float]:
+    """MuJoCo steps/s (stepping loop, Fig. 2(a), 2 periods) per source of spring force."""
+    from harness.mujoco_sim import simulate_oscillator
+
+    case = PRESETS["fig2a"]
+    state = msm.initial_state(case.params, case.initial)
+    physical = case.params.to_physical()
+
+    def rate(stiffness: Stiffness) -> Callable[[], float]:
+        def run() -> float:
+            solution = simulate_oscillator(
+                physical, x0=state.z0, v0=state.v0, t_end=12.0, options=MujocoOptions(stiffness=stiffness)
+            )
+            return solution.steps / solution.wall_seconds
+
+        return run
+
+    rate(Stiffness.CALLBACK)()  # compile the cfunc outside the timing
+    return _interleaved_medians({s.value: rate(s) for s in Stiffness})
+
+
+def reference_versus_ida() -> dict[str, float]:
+    """Wall time of the reference and of IDA over 10 periods of Fig. 2(a), and their errors.
+
+    Equal accuracy: IDA runs at rtol 1e-11, where its x error (~2e-9) is already above the
+    reference's at its default tolerance (~1e-14), so the ratio is a lower bound.
+    """
+    from harness.ida import solve_oscillator_ida
+
+    case = PRESETS["fig2a"]
+    state = msm.initial_state(case.params, case.initial)
+    chain = oscillator_chain(case.params)
+    t_end = 10 * exact.period(chain, exact.amplitude(chain, x0=state.z0, v0=state.v0))
+    t = np.linspace(0.0, t_end, 2001)
+    truth = solve_reference(chain, x0=state.z0, v0=state.v0, t_end=t_end, rtol=1e-13).evaluate(t)["x"]
+
+    def reference() -> object:
+        return solve_reference(chain, x0=state.z0, v0=state.v0, t_end=t_end).evaluate(t)
+
+    def ida() -> object:
+        return solve_oscillator_ida(case.params, x0=state.z0, v0=state.v0, t_eval=t, rtol=1e-11, atol=1e-13)
+
+    reference()  # warm caches (numba, imports) outside the timing
+    times = _interleaved_medians({"reference": lambda: _timed(reference), "ida": lambda: _timed(ida)})
+    return {
+        "reference_seconds": times["reference"],
+        "ida_seconds": times["ida"],
+        "reference_x_error": float(np.max(np.abs(reference()["x"] - truth))),
+        "ida_x_error": float(np.max(np.abs(ida()["x"] - truth))),
+    }
+
+
+def measure() -> dict[str, float]:
+    from harness.recording import recording_throughput
+
+    rates = step_rates()
+    native = rates[Stiffness.NATIVE_POLYNOMIAL.value]
+    solvers = reference_versus_ida()
+    return {
+        "callback_over_native": rates[Stiffness.CALLBACK.value] / native,
+        "python_callback_over_native": rates[Stiffness.PYTHON_CALLBACK.value] / native,
+        "native_steps_per_s": native,
+        "reference_speedup_vs_ida": solvers["ida_seconds"] / solvers["reference_seconds"],
+        **solvers,
+        "rerun_samples_per_s": statistics.median(recording_throughput(20_000) for _ in range(3)),
+    }
+
+
+def main(*, as_json: bool) -> int:
+    figures = measure()
+    if as_json:
+        print(json.dumps(figures, indent=2))
+    else:
+        for name, value in figures.items():
+            print(f"{name:30s} {value:.4g}")
+    return 0
