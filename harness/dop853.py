@@ -27,6 +27,9 @@ of 2 entries: ``sqrt(fma(x1, x1, x0 x0))``). With them the step times and states
 scipy's exactly on this machine (tests/test_dop853.py). With another BLAS build the only change
 is a different rounding of those sums (~1e-16 relative per step), which the step-size
 controller passes on smoothly: step times then agree to ~1e-14, not bit for bit.
+The kernels use ``error_model="numpy"`` so that division by zero gives inf/nan as in numpy
+(an overflowing stage then leads to rejected steps and the step-size-underflow failure, as in
+scipy) instead of raising ZeroDivisionError.
 """
 
 from __future__ import annotations
@@ -73,7 +76,7 @@ def _fma(typingctx, a, b, c):
     return sig, codegen
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _rhs(force, v, c, alpha, sq):
     """(dF/dtau, dv/dtau), in the operation order of SeriesChain.elongations / compliance."""
     compliance = 0.0
@@ -89,7 +92,7 @@ def _rhs(force, v, c, alpha, sq):
     return v / compliance, -force
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _kdot(K, a, n, col):
     """sum_{j<n} K[j, col] a[j] in the order of OpenBLAS dgemv for a 2-row operand."""
     q = 0.0
@@ -105,22 +108,29 @@ def _kdot(K, a, n, col):
     return q
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _ddot16(D, row, K, col):
     """sum_j D[row, j] K[j, col] over 16 terms, in the order of OpenBLAS dgemm here."""
-    acc = np.zeros(8)
-    for j in range(16):
-        acc[j % 8] = _fma(D[row, j], K[j, col], acc[j % 8])
-    return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+    for j in range(0, 16, 8):
+        a0 = _fma(D[row, j], K[j, col], a0)
+        a1 = _fma(D[row, j + 1], K[j + 1, col], a1)
+        a2 = _fma(D[row, j + 2], K[j + 2, col], a2)
+        a3 = _fma(D[row, j + 3], K[j + 3, col], a3)
+        a4 = _fma(D[row, j + 4], K[j + 4, col], a4)
+        a5 = _fma(D[row, j + 5], K[j + 5, col], a5)
+        a6 = _fma(D[row, j + 6], K[j + 6, col], a6)
+        a7 = _fma(D[row, j + 7], K[j + 7, col], a7)
+    return ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _norm2(x0, x1):
     """np.linalg.norm([x0, x1]) as numpy computes it (BLAS ddot)."""
     return math.sqrt(_fma(x1, x1, x0 * x0))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _integrate(c, alpha, sq, F0, v0, t_end, rtol, atol0, atol1, max_step, A, B, E3, E5, D, capacity):
     """DOP853 from t = 0 to t_end; returns (status, n_steps, ts, y_old, F, nfev)."""
     K = np.empty((N_STAGES_EXTENDED, 2))
@@ -283,6 +293,28 @@ def _integrate(c, alpha, sq, F0, v0, t_end, rtol, atol0, atol1, max_step, A, B, 
             break
 
     return status, n, ts[: n + 1].copy(), y_olds[:n].copy(), Fs[:n].copy(), nfev, t
+
+
+def blas_sums_match(trials: int = 64, seed: int = 0) -> bool:
+    """Whether numpy's BLAS rounds DOP853's sums exactly as `_kdot`, `_ddot16`, `_norm2` do.
+
+    True on the build this module was written against; then the port reproduces scipy bit for
+    bit. When False, results differ from scipy's at round-off, and an accept/reject decision
+    with an error norm within round-off of 1 can flip (a different step sequence).
+    """
+    rng = np.random.default_rng(seed)
+    for _ in range(trials):
+        K = rng.standard_normal((N_STAGES_EXTENDED, 2))
+        for s in range(1, N_STAGES_EXTENDED):
+            expected = np.dot(K[:s].T, _A[s, :s])
+            if any(_kdot(K, _A[s], s, col) != expected[col] for col in range(2)):
+                return False
+        expected = np.dot(_D, K)
+        if any(_ddot16(_D, r, K, col) != expected[r, col] for r in range(4) for col in range(2)):
+            return False
+        if _norm2(K[0, 0], K[0, 1]) != np.linalg.norm(K[0]):
+            return False
+    return True
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -10,18 +10,22 @@ whose every state satisfies (6) by construction: the junction residual is round-
 tiny mass or Newton iteration enters the right-hand side. It is integrated by DOP853 at
 rtol = 1e-12 with a step cap (an uncapped step was seen to jump across the region where
 the cubic terms switch on and fool the error estimate, with energy jumps of ~1e-9 per period).
+
+Chains of cubic springs take the native fast path, `harness.dop853` (a numba port of scipy's
+DOP853 that reproduces its steps; ~70x faster); other laws, and ``native=False``, take scipy.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 from scipy import integrate
 
 from harness.exact import Amplitude, amplitude, period
 from harness.params import OscillatorParams
-from harness.springs import SeriesChain
+from harness.springs import CubicSpring, SeriesChain
 from harness.trajectory import Trajectory
 
 #: Default relative tolerance; DOP853 then holds energy to ~1e-13 over 10 periods (test_reference).
@@ -53,7 +57,7 @@ class ReferenceSolution:
     exact_period: float
     t_end: float
     nfev: int
-    _dense: integrate.OdeSolution = dataclasses.field(repr=False)
+    _dense: Callable[[np.ndarray], np.ndarray] = dataclasses.field(repr=False)
     source: str = "reference"
 
     def evaluate(self, t) -> Trajectory:
@@ -86,6 +90,7 @@ def solve_reference(
     v0: float,
     t_end: float,
     rtol: float = REFERENCE_RTOL,
+    native: bool = True,
 ) -> ReferenceSolution:
     """Integrate the massless-junction motion from the body state (x0, v0) to ``t_end``.
 
@@ -99,6 +104,8 @@ def solve_reference(
         End time, tau > 0.
     rtol : float
         Relative tolerance of DOP853; the absolute one is rtol times the amplitude scale.
+    native : bool
+        Use the numba DOP853 (`harness.dop853`) when every spring is cubic; False forces scipy.
     """
     if not t_end > 0.0:
         raise ValueError(f"t_end must be > 0, got {t_end!r}")
@@ -106,28 +113,37 @@ def solve_reference(
     exact_period = period(chain, turning)
     force0 = chain.force_at(x0)
 
-    def rhs(_t: float, y: np.ndarray) -> list[float]:
-        force = float(y[0])
-        return [y[1] / chain.compliance(chain.elongations(force)), -force]
-
     scale = max(turning.force, abs(v0), 1e-300)
-    result = integrate.solve_ivp(
-        rhs,
-        (0.0, t_end),
-        [force0, v0],
-        method="DOP853",
-        rtol=rtol,
-        atol=rtol * scale,
-        max_step=exact_period / MIN_STEPS_PER_PERIOD,
-        dense_output=True,
-    )
-    if not result.success:
-        raise RuntimeError(f"reference integration failed: {result.message}")
+    max_step = exact_period / MIN_STEPS_PER_PERIOD
+    if native and all(isinstance(spring, CubicSpring) for spring in chain.springs):
+        from harness import dop853
+
+        dense = dop853.solve_chain(chain, (force0, v0), t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
+        nfev = dense.nfev
+    else:
+
+        def rhs(_t: float, y: np.ndarray) -> list[float]:
+            force = float(y[0])
+            return [y[1] / chain.compliance(chain.elongations(force)), -force]
+
+        result = integrate.solve_ivp(
+            rhs,
+            (0.0, t_end),
+            [force0, v0],
+            method="DOP853",
+            rtol=rtol,
+            atol=rtol * scale,
+            max_step=max_step,
+            dense_output=True,
+        )
+        if not result.success:
+            raise RuntimeError(f"reference integration failed: {result.message}")
+        dense, nfev = result.sol, result.nfev
     return ReferenceSolution(
         chain=chain,
         turning=turning,
         exact_period=exact_period,
         t_end=t_end,
-        nfev=result.nfev,
-        _dense=result.sol,
+        nfev=nfev,
+        _dense=dense,
     )

@@ -76,3 +76,15 @@ def test_quadrature_period_tends_to_two_pi_with_the_lindstedt_correction():
         lindstedt = 2 * math.pi * (1 - 3 * beta * amplitude**2 / 8)
         # The neglected term is O(A^4) ~ 2 pi beta^2 A^4: 1e-8 at A = 0.02.
         assert abs(exact.period(chain, turning) - lindstedt) <= 2 * math.pi * beta**2 * amplitude**4 * 2
+
+
+def test_native_fast_path_reproduces_the_scipy_path(preset_reference):
+    chain, state_force = preset_reference.chain, preset_reference.evaluate([0.0])
+    x0, v0 = float(state_force["x"][0]), float(state_force["v"][0])
+    slow = solve_reference(chain, x0=x0, v0=v0, t_end=preset_reference.t_end, native=False)
+    t = np.linspace(0, preset_reference.t_end, 4001)
+    fast_x, slow_x = preset_reference.evaluate(t)["x"], slow.evaluate(t)["x"]
+    # The port follows scipy's DOP853 step for step (tests/test_dop853.py); only the summation
+    # order of the stages may differ from numpy's BLAS, ~1e-16 per step over ~1300 steps.
+    assert preset_reference.nfev == slow.nfev
+    assert np.max(np.abs(fast_x - slow_x)) <= 1e-12
