@@ -76,7 +76,7 @@ def reference_versus_ida() -> dict[str, float]:
         return solve_reference(chain, x0=state.z0, v0=state.v0, t_end=t_end).evaluate(t)
 
     def ida() -> object:
-        return solve_oscillator_ida(case.params, x0=state.z0, v0=state.v0, t_eval=t, rtol=1e-11, atol=1e-13)
+        return solve_oscillator_ida(case.params, x0=state.z0, v0=state.v0, t_eval=t, rtol=1e-11, atol=1e-13).trajectory
 
     reference()  # warm caches (numba, imports) outside the timing
     times = _interleaved_medians({"reference": lambda: _timed(reference), "ida": lambda: _timed(ida)})

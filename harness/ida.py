@@ -82,7 +82,7 @@ def consistent_initial_state(params: OscillatorParams, x0: float, v0: float) -> 
     return y0, yp0
 
 
-def solve_oscillator_ida_with_stats(
+def solve_oscillator_ida(
     params: OscillatorParams,
     *,
     x0: float,
@@ -175,21 +175,3 @@ def solve_oscillator_ida_with_stats(
     trajectory = Trajectory(source="ida", t=t_eval, signals={"z1": x - z2, "z2": z2, "x": x, "v": v})
     return IdaResult(trajectory=trajectory, nfev=int(solution.nfev), njev=int(solution.njev))
 
-
-def solve_oscillator_ida(
-    params: OscillatorParams,
-    *,
-    x0: float,
-    v0: float,
-    t_eval: np.ndarray,
-    rtol: float = 1e-11,
-    atol: float = 1e-13,
-) -> Trajectory:
-    """Integrate eqs. (5)-(7) with IDA; see `solve_oscillator_ida_with_stats`.
-
-    Returns
-    -------
-    Trajectory
-        source "ida", signals z1, z2, x, v on t_eval.
-    """
-    return solve_oscillator_ida_with_stats(params, x0=x0, v0=v0, t_eval=t_eval, rtol=rtol, atol=atol).trajectory

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.ida import consistent_initial_state, solve_oscillator_ida, solve_oscillator_ida_with_stats
+from harness.ida import consistent_initial_state, solve_oscillator_ida
 from harness.params import OscillatorParams
 from harness.springs import SeriesChain
 
@@ -32,7 +32,7 @@ def energy(params: OscillatorParams, z1: np.ndarray, z2: np.ndarray, v: np.ndarr
 @pytest.mark.parametrize(("lam", "x0", "v0"), [(8.0, 0.9, 0.0), (0.1, 0.55, 0.3)])
 def test_linear_case_matches_exact_solution(lam: float, x0: float, v0: float) -> None:
     params = OscillatorParams(lam=lam, alpha1=0.0, alpha2=0.0)
-    trajectory = solve_oscillator_ida(params, x0=x0, v0=v0, t_eval=T_EVAL, rtol=1e-11)
+    trajectory = solve_oscillator_ida(params, x0=x0, v0=v0, t_eval=T_EVAL, rtol=1e-11).trajectory
     x_exact = x0 * np.cos(T_EVAL) + v0 * np.sin(T_EVAL)
     v_exact = -x0 * np.sin(T_EVAL) + v0 * np.cos(T_EVAL)
     z2_exact = x_exact / (1.0 + lam)
@@ -48,7 +48,7 @@ def test_output_times_need_not_start_at_zero(t_eval: np.ndarray) -> None:
     # One- and two-point spans, and spans not starting at 0, take the padding path; the
     # integration still starts at tau = 0.
     params = OscillatorParams(lam=8.0, alpha1=0.0, alpha2=0.0)
-    trajectory = solve_oscillator_ida(params, x0=0.9, v0=0.0, t_eval=t_eval)
+    trajectory = solve_oscillator_ida(params, x0=0.9, v0=0.0, t_eval=t_eval).trajectory
     np.testing.assert_array_equal(trajectory.t, t_eval)
     # Same bound as the linear test (at most ten periods, default rtol = 1e-11).
     np.testing.assert_allclose(trajectory["x"], 0.9 * np.cos(t_eval), rtol=0.0, atol=1e-8)
@@ -75,7 +75,7 @@ def test_junction_balance_holds_on_output(params: OscillatorParams, x0: float) -
     # IDA meets the algebraic equation only to its Newton tolerance (a fraction of the error
     # weights), so the residual is ~rtol * |F|: measured 1.5e-11 (fig2a) and 6e-12 (fig2b) at
     # rtol = 1e-11, 1.8e-13 and 3.7e-14 at rtol = 1e-13. The 1e-12 bound needs rtol = 1e-13.
-    trajectory = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=T_EVAL, rtol=1e-13, atol=1e-15)
+    trajectory = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=T_EVAL, rtol=1e-13, atol=1e-15).trajectory
     assert np.max(np.abs(junction_residual(params, trajectory["z1"], trajectory["z2"]))) <= 1e-12
     # z1 = x - z2 is formed in floating point: x = z1 + z2 up to one rounding of |x| <= 1.
     np.testing.assert_allclose(trajectory["z1"] + trajectory["z2"], trajectory["x"], rtol=0.0, atol=2.3e-16)
@@ -83,7 +83,7 @@ def test_junction_balance_holds_on_output(params: OscillatorParams, x0: float) -
 
 @pytest.mark.parametrize(("params", "x0"), [FIG2A, FIG2B], ids=["fig2a", "fig2b"])
 def test_energy_is_conserved_to_the_tolerance(params: OscillatorParams, x0: float) -> None:
-    trajectory = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=T_EVAL, rtol=1e-11)
+    trajectory = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=T_EVAL, rtol=1e-11).trajectory
     e = energy(params, trajectory["z1"], trajectory["z2"], trajectory["v"])
     # BDF is not symplectic: the energy drifts like the global error, a few hundred rtol after
     # ten periods (measured 3.3e-9 fig2a, 4.2e-9 fig2b, relative). 1e-8 = 1000 rtol, ~2.4x margin.
@@ -106,7 +106,7 @@ def test_nfev_counts_every_residual_call(monkeypatch: pytest.MonkeyPatch) -> Non
 
     monkeypatch.setattr(sksundae.ida, "IDA", counting_ida)
     params, x0 = FIG2A
-    result = solve_oscillator_ida_with_stats(params, x0=x0, v0=0.0, t_eval=np.linspace(0.0, 2.0 * np.pi, 50))
+    result = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=np.linspace(0.0, 2.0 * np.pi, 50))
     # Exact: with the analytic Jacobian no residual call escapes IDAGetNumResEvals.
     assert result.nfev == calls
     assert result.njev > 0

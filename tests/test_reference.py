@@ -59,7 +59,7 @@ def test_reference_agrees_with_sundials_ida_over_ten_periods(lam, alpha1, alpha2
     solution = _reference(params, x0=x0)
     t = np.linspace(0, solution.t_end, 2001)
     # IDA (BDF) at rtol 1e-13 was measured at ~1e-10 global error over 10 periods (tests/test_ida.py).
-    ida = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=t, rtol=1e-13, atol=1e-15)
+    ida = solve_oscillator_ida(params, x0=x0, v0=0.0, t_eval=t, rtol=1e-13, atol=1e-15).trajectory
     ours = solution.evaluate(t)
     for name in ("x", "z1", "z2", "v"):
         assert np.max(np.abs(ours[name] - ida[name])) <= 1e-9, name
