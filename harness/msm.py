@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from harness.continuation import continue_from_zero
 from harness.params import AmplitudePhase, OscillatorParams, PositionVelocity
 from harness.trajectory import Trajectory
 
@@ -105,61 +106,27 @@ class Inversion:
         return self.amplitude is not None
 
 
-def _map_cartesian(params: OscillatorParams, p: float, q: float) -> np.ndarray:
-    b0 = math.hypot(p, q)
+def _map_cartesian(params: OscillatorParams, point: np.ndarray) -> np.ndarray:
+    """(z0, v0) as a function of (b0 cos psi0, b0 sin psi0)."""
+    b0 = math.hypot(*point)
     if b0 == 0.0:
         return np.zeros(2)
-    state = initial_state(params, AmplitudePhase(b0, math.atan2(q, p)))
+    state = initial_state(params, AmplitudePhase(b0, math.atan2(point[1], point[0])))
     return np.array([state.z0, state.v0])
 
 
-def _jacobian(params: OscillatorParams, p: float, q: float) -> np.ndarray:
-    step = 1e-7 * max(1e-3, math.hypot(p, q))
-    columns = [
-        (_map_cartesian(params, p + dp, q + dq) - _map_cartesian(params, p - dp, q - dq)) / (2 * step)
-        for dp, dq in ((step, 0.0), (0.0, step))
-    ]
-    return np.column_stack(columns)
-
-
 def invert_initial_state(params: OscillatorParams, state: PositionVelocity) -> Inversion:
-    """(b0, psi0) with (31)-(32) = (z0, v0), on the branch continuous from b0 = 0.
-
-    Natural-parameter continuation in s of the target s (z0, v0), s: 0 -> 1, in Cartesian
-    amplitude coordinates (b0 cos psi0, b0 sin psi0), with Newton correction. The map's
-    Jacobian at the origin has determinant -(1 + lam)^2; where it reaches zero along the path
-    the branch folds and there is no solution continuous from b0 = 0.
-    """
-    target = np.array([state.z0, state.v0])
-    point = np.zeros(2)
-    s, ds = 0.0, 0.05
-    while s < 1.0:
-        ds = min(ds, 1.0 - s)
-        candidate, converged = point.copy(), False
-        for _ in range(30):
-            residual = _map_cartesian(params, *candidate) - (s + ds) * target
-            jac = _jacobian(params, *candidate)
-            if np.linalg.det(jac) >= 0.0:
-                break
-            delta = np.linalg.solve(jac, residual)
-            candidate = candidate - delta
-            if np.linalg.norm(delta) <= 1e-15 * max(1.0, np.linalg.norm(candidate)):
-                converged = True
-                break
-        if converged and np.linalg.det(_jacobian(params, *candidate)) < 0.0:
-            point, s = candidate, s + ds
-            ds *= 1.5
-            continue
-        ds *= 0.5
-        if ds < 1e-9:
-            b_fold = math.hypot(*point)
-            return Inversion(
-                None,
-                f"eq. (31)-(32) folds at b0 = {b_fold:.4g}: no amplitude on the branch continuous from "
-                f"b0 = 0 gives z0 = {state.z0:.6g}, v0 = {state.v0:.6g}",
-            )
-    b0 = math.hypot(*point)
-    return Inversion(AmplitudePhase(b0, math.atan2(point[1], point[0])), "inverted (31)-(32)")
+    """(b0, psi0) with (31)-(32) = (z0, v0), on the branch continuous from b0 = 0
+    (`harness.continuation`); the Jacobian there has determinant -(1 + lam)^2."""
+    result = continue_from_zero(lambda p: _map_cartesian(params, p), np.array([state.z0, state.v0]))
+    if result.point is None:
+        return Inversion(
+            None,
+            f"eq. (31)-(32) folds at b0 = {math.hypot(*result.stopped_at):.4g}: no amplitude on the branch "
+            f"continuous from b0 = 0 gives z0 = {state.z0:.6g}, v0 = {state.v0:.6g}",
+        )
+    point = result.point
+    return Inversion(AmplitudePhase(math.hypot(*point), math.atan2(point[1], point[0])), "inverted (31)-(32)")
 
 
 def fold_of_first_equation(params: OscillatorParams) -> tuple[float, float] | None:
