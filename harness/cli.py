@@ -8,9 +8,8 @@ import tempfile
 from pathlib import Path
 
 from harness.errors import HarnessInputError, OptionError
-from harness.msm import MsmOrder
-from harness.params import PRESETS
 from harness.mujoco_options import Integrator, MujocoOptions
+from harness.systems import SYSTEMS
 
 EXIT_INPUT_ERROR = 2
 
@@ -28,24 +27,16 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = commands.add_parser("run", help="solve a system three ways, compare, record")
-    run.add_argument("system", choices=["oscillator"])
-    run.add_argument("--preset", choices=sorted(PRESETS), help="paper case (default fig2b)")
-    run.add_argument(
-        "--set",
-        dest="assignments",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="lam, alpha1, alpha2, l1_fraction, b0, psi0, z0, v0; or physical m, k1, k2, Lambda1, "
-        "Lambda2, L10, L20, Z0, V0 (SI)",
-    )
-    run.add_argument("--mu", type=float, default=1e-4, help="junction mass / body mass (default 1e-4)")
-    run.add_argument("--periods", type=float, default=10.0, help="run length in exact periods (default 10)")
-    run.add_argument("--integrator", choices=[i.value for i in Integrator], default=Integrator.RK4.value)
-    run.add_argument("--dt", type=float, default=None, help="MuJoCo step in tau units (default 1/omega_j,max)")
-    run.add_argument("--msm-order", choices=[o.value for o in MsmOrder], default=MsmOrder.SECOND.value)
-    run.add_argument("--out", type=Path, default=Path("harness-out"), help="output directory (default ./harness-out)")
-    run.add_argument("--json", action="store_true", help="JSON summary on stdout, table on stderr")
+    systems = run.add_subparsers(dest="system", required=True, parser_class=_Parser)
+    for system in SYSTEMS.values():
+        parser_ = systems.add_parser(system.name, help=system.help, description=system.help)
+        system.add_arguments(parser_)
+        parser_.add_argument("--mu", type=float, default=1e-4, help="junction mass / body mass (default 1e-4)")
+        parser_.add_argument("--periods", type=float, default=10.0, help="run length in periods (default 10)")
+        parser_.add_argument("--integrator", choices=[i.value for i in Integrator], default=Integrator.RK4.value)
+        parser_.add_argument("--dt", type=float, default=None, help="MuJoCo step in tau units (default 1/omega_j,max)")
+        parser_.add_argument("--out", type=Path, default=Path("harness-out"), help="output directory (default ./harness-out)")
+        parser_.add_argument("--json", action="store_true", help="JSON summary on stdout, table on stderr")
 
     view = commands.add_parser("view", help="open a recording in the rerun viewer")
     view.add_argument("recording", type=Path)
@@ -75,26 +66,16 @@ def _check_output_directory(out: Path) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from harness.oscillator import RunOptions, execute, prepare
-    from harness.scenario import build_case, parse_assignments
+    from harness.summary import text_table, to_json
 
-    scaled = build_case(args.preset, parse_assignments(args.assignments))
-    options = RunOptions(
-        periods=args.periods,
-        msm_order=MsmOrder(args.msm_order),
-        mujoco=MujocoOptions(mu=args.mu, integrator=Integrator(args.integrator), dt=args.dt),
-    )
-    prepared = prepare(scaled, options)
+    system = SYSTEMS[args.system]
+    prepared = system.prepare(args, MujocoOptions(mu=args.mu, integrator=Integrator(args.integrator), dt=args.dt))
     _check_output_directory(args.out)
-
-    from harness.recording import write_oscillator_recording
-    from harness.summary import summary_dict, text_table, to_json
-
-    run = execute(prepared)
+    run = system.execute(prepared)
     args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / f"{scaled.case.name}.rrd"
-    write_oscillator_recording(path, run)
-    summary = summary_dict(run, recording=str(path))
+    path = args.out / f"{system.run_name(prepared)}.rrd"
+    summary, record = system.outputs(run, path)
+    record(path)
     if args.json:
         print(text_table(summary), file=sys.stderr)
         print(to_json(summary))

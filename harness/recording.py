@@ -521,15 +521,3 @@ def recording_throughput(samples: int) -> float:
     return samples / elapsed
 
 
-def write_oscillator_recording(path: str | os.PathLike[str], run) -> Path:
-    """The recording of one `harness.oscillator.OscillatorRun`, its summary embedded."""
-    from harness.summary import markdown, summary_dict
-
-    return write_recording(
-        path,
-        title=run.prepared.scaled.case.name,
-        trajectories=run.comparison.trajectories,
-        errors=run.comparison.errors,
-        scene=OscillatorScene(rest_lengths=run.prepared.scaled.case.params.rest_lengths),
-        summary_markdown=markdown(summary_dict(run, recording=str(path))),
-    )

@@ -1,7 +1,8 @@
-"""The run summary: one JSON-ready dict, and the table and Markdown views of it.
+"""Run summaries: a JSON-ready dict, with its table rows and notes, and their renderings.
 
-Every number is dimensionless (tau = omega t, lengths in L = L10 + L20, energies in
-k_e L^2) unless its key says otherwise (``_si`` suffix, ``wall_seconds``).
+Each system builds a `Summary` from its run (`oscillator_summary` here); `text_table`,
+`markdown` and `to_json` render any of them. Every number is dimensionless unless its key
+says otherwise (``_si`` suffix, ``wall_seconds``); the units are in ``provenance.units``.
 """
 
 from __future__ import annotations
@@ -10,19 +11,40 @@ import dataclasses
 import json
 import math
 import platform
+from collections.abc import Mapping, Sequence
 
 from harness import __version__
-from harness.oscillator import SIGNALS, OscillatorRun
+from harness.comparison import Comparison
+from harness.mujoco_options import MujocoOptions, Timestep
+from harness.oscillator import SIGNALS, Flag, OscillatorRun
+from harness.params import Scales
 
-UNITS = {
-    "time": "tau = omega t, omega = sqrt(k_e/m), k_e = k1 k2/(k1 + k2)",
-    "length": "L = L10 + L20",
-    "velocity": "L omega",
-    "energy": "k_e L^2",
-}
+SOURCES = ("reference", "msm", "mujoco")
 
 
-def _number(value):
+@dataclasses.dataclass(frozen=True)
+class Summary:
+    """What a run reports.
+
+    Attributes
+    ----------
+    data : dict
+        The JSON summary.
+    rows : list of tuple of str
+        Table rows (quantity, reference, msm, mujoco).
+    notes : list of str
+        Lines under the table: applicability, MuJoCo settings, flags.
+    title : str
+        One line naming the case.
+    """
+
+    data: dict
+    rows: list[tuple[str, ...]]
+    notes: list[str]
+    title: str
+
+
+def number(value):
     """JSON has no NaN or inf: map them to None."""
     if value is None:
         return None
@@ -30,41 +52,111 @@ def _number(value):
     return value if math.isfinite(value) else None
 
 
-def _per_signal(errors: dict[str, float] | None) -> dict[str, float | None]:
-    return {name: _number(errors[name]) if errors else None for name in SIGNALS}
+def format_number(value) -> str:
+    return "n/a" if value is None else f"{value:.6g}"
 
 
-def provenance(run: OscillatorRun) -> dict:
+def per_signal(errors: Mapping[str, float] | None, signals: Sequence[str]) -> dict[str, float | None]:
+    return {name: number(errors[name]) if errors else None for name in signals}
+
+
+def error_blocks(comparison: Comparison, signals: Sequence[str]) -> tuple[dict, dict]:
+    """(errors over the run, errors over the first period) per compared source and signal."""
+    metrics = comparison.metrics
+    run, first = {}, {}
+    for source in SOURCES[1:]:
+        present = source in metrics
+        run[source] = per_signal(metrics[source].errors if present else None, signals)
+        first[source] = per_signal(metrics[source].first_period_errors if present else None, signals)
+    return run, first
+
+
+def provenance(*, timestep: Timestep, mujoco_options: MujocoOptions, scales: Scales, units: dict, **extra) -> dict:
     import mujoco
     import numpy
     import scipy
 
-    step = run.prepared.timestep
     return {
         "harness": __version__,
         "mujoco": mujoco.__version__,
         "numpy": numpy.__version__,
         "scipy": scipy.__version__,
         "python": platform.python_version(),
-        "integrator": step.integrator.value,
-        "h": step.h,
-        "h_si": step.h / run.prepared.scaled.scales.omega,
-        "h_limit": step.limit,
-        "omega_j_max": step.omega_j_max,
-        "mu": run.prepared.options.mujoco.mu,
-        "msm_order": run.prepared.options.msm_order.value,
-        "reference": "DOP853 on (F, v), rtol 1e-12, junction exact",
-        "units": UNITS,
+        "integrator": timestep.integrator.value,
+        "h": timestep.h,
+        "h_si": timestep.h / scales.omega,
+        "h_limit": timestep.limit,
+        "omega_j_max": timestep.omega_j_max,
+        "mu": mujoco_options.mu,
+        "units": units,
+        **extra,
     }
 
 
-def summary_dict(run: OscillatorRun, *, recording: str | None) -> dict:
-    """The JSON summary of a run (keys documented in the README)."""
+def flags_data(flags: Sequence[Flag]) -> list[dict]:
+    return [{"kind": f.kind.value, "message": f.message} for f in flags]
+
+
+def error_rows(data: dict, signals: Sequence[str]) -> list[tuple[str, ...]]:
+    rows = []
+    for key, window in (("errors", "run"), ("first_period_errors", "1st period")):
+        for name in signals:
+            rows.append(
+                (f"max |{name} - ref| ({window})", "0", *(format_number(data[key][s][name]) for s in SOURCES[1:]))
+            )
+    return rows
+
+
+def per_source_rows(data: dict, keys: Sequence[tuple[str, str]]) -> list[tuple[str, ...]]:
+    return [(label, *(format_number(data[key].get(s)) for s in SOURCES)) for label, key in keys]
+
+
+def common_notes(data: dict) -> list[str]:
+    provenance_ = data["provenance"]
+    notes = [
+        f"MSM: {'applicable' if data['msm_applicable'] else 'NOT applicable'} ({data['msm_reason']})",
+        f"MuJoCo: {provenance_['integrator']}, h = {provenance_['h']:.4g}, mu = {provenance_['mu']:g}, "
+        f"fast-mode amplitude {format_number(data['fast_mode_amplitude'])}",
+    ]
+    notes += [f"FLAG {flag['kind']}: {flag['message']}" for flag in data["flags"]]
+    if data["recording"]:
+        notes.append(f"recording: {data['recording']}")
+    return notes
+
+
+def to_json(summary: Summary) -> str:
+    return json.dumps(summary.data, indent=2, allow_nan=False)
+
+
+def text_table(summary: Summary) -> str:
+    rows = [("quantity", *SOURCES), *summary.rows]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = [summary.title]
+    lines += ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in rows]
+    return "\n".join(lines + summary.notes)
+
+
+def markdown(summary: Summary) -> str:
+    lines = [f"# {summary.data['name']}", "", summary.title, "", f"| quantity | {' | '.join(SOURCES)} |", "|---|---|---|---|"]
+    lines += [f"| {' | '.join(row)} |" for row in summary.rows]
+    return "\n".join(lines + [""] + [f"- {note}" for note in summary.notes])
+
+
+OSCILLATOR_UNITS = {
+    "time": "tau = omega t, omega = sqrt(k_e/m), k_e = k1 k2/(k1 + k2)",
+    "length": "L = L10 + L20",
+    "velocity": "L omega",
+    "energy": "k_e L^2",
+}
+
+
+def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
+    """The oscillator's summary (keys documented in the README)."""
     prepared, metrics = run.prepared, run.comparison.metrics
     params = prepared.scaled.case.params
     amplitude = prepared.inversion.amplitude
-    msm_metrics = metrics.get("msm")
-    return {
+    errors, first_period_errors = error_blocks(run.comparison, SIGNALS)
+    data = {
         "system": "oscillator",
         "name": prepared.scaled.case.name,
         "params": dataclasses.asdict(params),
@@ -79,103 +171,49 @@ def summary_dict(run: OscillatorRun, *, recording: str | None) -> dict:
         "energy": prepared.turning.energy,
         "period": {
             "exact": prepared.exact_period,
-            "reference": _number(metrics["reference"].period),
-            "msm": _number(msm_metrics.period) if msm_metrics else None,
+            "reference": number(metrics["reference"].period),
+            "msm": number(metrics["msm"].period) if "msm" in metrics else None,
             "msm_eq33": run.msm_period_eq33,
-            "mujoco": _number(metrics["mujoco"].period),
+            "mujoco": number(metrics["mujoco"].period),
             "mujoco_predicted": run.mujoco_predicted_period,
         },
-        "errors": {source: _per_signal(metrics[source].errors if source in metrics else None) for source in ("msm", "mujoco")},
-        "first_period_errors": {
-            source: _per_signal(metrics[source].first_period_errors if source in metrics else None)
-            for source in ("msm", "mujoco")
-        },
-        "waveform_errors": {"msm": _per_signal(run.waveform_errors)},
+        "errors": errors,
+        "first_period_errors": first_period_errors,
+        "waveform_errors": {"msm": per_signal(run.waveform_errors, SIGNALS)},
         "mujoco_predicted_x_error": run.mujoco_predicted_x_error,
-        "amplitude": {source: _number(m.amplitude) for source, m in metrics.items()},
-        "energy_drift": {source: _number(m.energy_drift) for source, m in metrics.items()},
+        "amplitude": {source: number(m.amplitude) for source, m in metrics.items()},
+        "energy_drift": {source: number(m.energy_drift) for source, m in metrics.items()},
         "junction_residual": run.junction_residual,
         "msm_applicable": prepared.inversion.applicable,
         "msm_reason": prepared.inversion.reason,
-        "fast_mode_amplitude": _number(run.mujoco.fast_mode_amplitude),
+        "fast_mode_amplitude": number(run.mujoco.fast_mode_amplitude),
         "mujoco_diverged_at": run.mujoco.diverged_at,
-        "flags": [{"kind": f.kind.value, "message": f.message} for f in run.flags],
+        "flags": flags_data(run.flags),
         "recording": recording,
         "periods": prepared.options.periods,
         "t_end": prepared.t_end,
         "samples": int(run.comparison.grid.size),
         "wall_seconds": run.wall_seconds,
-        "provenance": provenance(run),
+        "provenance": provenance(
+            timestep=prepared.timestep,
+            mujoco_options=prepared.options.mujoco,
+            scales=prepared.scaled.scales,
+            units=OSCILLATOR_UNITS,
+            msm_order=prepared.options.msm_order.value,
+            reference="DOP853 on (F, v), rtol 1e-12, junction exact",
+        ),
     }
-
-
-def to_json(summary: dict) -> str:
-    return json.dumps(summary, indent=2, allow_nan=False)
-
-
-def _format(value) -> str:
-    return "n/a" if value is None else f"{value:.6g}"
-
-
-def table_rows(summary: dict) -> list[tuple[str, ...]]:
-    """Rows (quantity, reference, msm, mujoco) shared by the text table and the Markdown."""
-    period, errors = summary["period"], summary["errors"]
+    period = data["period"]
     rows = [
-        ("period (exact {:.10g})".format(period["exact"]), _format(period["reference"]), _format(period["msm"]), _format(period["mujoco"])),
-        ("amplitude max|x|", *(_format(summary["amplitude"].get(s)) for s in ("reference", "msm", "mujoco"))),
-        ("energy drift", *(_format(summary["energy_drift"].get(s)) for s in ("reference", "msm", "mujoco"))),
+        (f"period (exact {period['exact']:.10g})", *(format_number(period[s]) for s in SOURCES)),
+        *per_source_rows(data, (("amplitude max|x|", "amplitude"), ("energy drift", "energy_drift"))),
+        *error_rows(data, SIGNALS),
+        ("max |x - ref| waveform only", "", format_number(data["waveform_errors"]["msm"]["x"]), ""),
+        ("max |x - ref| predicted (mu)", "", "", format_number(data["mujoco_predicted_x_error"])),
     ]
-    for name in SIGNALS:
-        rows.append((f"max |{name} - ref| (run)", "0", _format(errors["msm"][name]), _format(errors["mujoco"][name])))
-    for name in SIGNALS:
-        rows.append(
-            (
-                f"max |{name} - ref| (1st period)",
-                "0",
-                _format(summary["first_period_errors"]["msm"][name]),
-                _format(summary["first_period_errors"]["mujoco"][name]),
-            )
-        )
-    rows.append(("max |x - ref| waveform only", "", _format(summary["waveform_errors"]["msm"]["x"]), ""))
-    rows.append(("max |x - ref| predicted (mu)", "", "", _format(summary["mujoco_predicted_x_error"])))
-    return rows
-
-
-def _notes(summary: dict) -> list[str]:
-    notes = [
-        f"MSM: {'applicable' if summary['msm_applicable'] else 'NOT applicable'} ({summary['msm_reason']})",
-        f"MuJoCo: {summary['provenance']['integrator']}, h = {summary['provenance']['h']:.4g}, "
-        f"mu = {summary['provenance']['mu']:g}, fast-mode amplitude {_format(summary['fast_mode_amplitude'])}",
-    ]
-    notes += [f"FLAG {flag['kind']}: {flag['message']}" for flag in summary["flags"]]
-    return notes
-
-
-def text_table(summary: dict) -> str:
-    header = ("quantity", "reference", "msm", "mujoco")
-    rows = [header, *table_rows(summary)]
-    widths = [max(len(row[i]) for row in rows) for i in range(4)]
-    lines = [f"{summary['name']}: lam={summary['params']['lam']:g} alpha1={summary['params']['alpha1']:g} "
-             f"alpha2={summary['params']['alpha2']:g} z0={summary['initial']['z0']:.6g} v0={summary['initial']['v0']:.6g}"]
-    lines += ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in rows]
-    lines += _notes(summary)
-    if summary["recording"]:
-        lines.append(f"recording: {summary['recording']}")
-    return "\n".join(lines)
-
-
-def markdown(summary: dict) -> str:
-    rows = table_rows(summary)
-    lines = [
-        f"# {summary['name']}",
-        "",
-        f"lam = {summary['params']['lam']:g}, alpha1 = {summary['params']['alpha1']:g}, "
-        f"alpha2 = {summary['params']['alpha2']:g}; z0 = {summary['initial']['z0']:.6g}, "
-        f"v0 = {summary['initial']['v0']:.6g}; {summary['periods']:g} periods. Units: time tau, lengths L.",
-        "",
-        "| quantity | reference | msm | mujoco |",
-        "|---|---|---|---|",
-    ]
-    lines += [f"| {' | '.join(row)} |" for row in rows]
-    lines += ["", *[f"- {note}" for note in _notes(summary)]]
-    return "\n".join(lines)
+    title = (
+        f"{data['name']}: lam = {params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g}; "
+        f"z0 = {prepared.state.z0:.6g}, v0 = {prepared.state.v0:.6g}; {prepared.options.periods:g} periods "
+        "(time tau, lengths L)"
+    )
+    return Summary(data=data, rows=rows, notes=common_notes(data), title=title)
