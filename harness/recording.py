@@ -27,6 +27,7 @@ import time
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import Union
 
 import numpy as np
 import pyarrow as pa
@@ -90,8 +91,30 @@ class OscillatorScene:
     coils: int = 8
 
 
-# A union once a second system (e.g. a pendulum scene) exists.
-Scene = OscillatorScene
+@dataclasses.dataclass(frozen=True)
+class PendulumScene:
+    """Geometry of the spring pendulum for the 3D view, lengths in units of L_s.
+
+    The pivot is at the origin and the pendulum swings in the x-z plane, angle phi from the
+    downward vertical: the junction is at radius ``l10 + z1r + z1`` and the bob at
+    ``1 + z1 + z2`` (= l10 + l20 + z1r + z2r + z1 + z2) along the rod.
+
+    Attributes
+    ----------
+    rest_lengths : tuple of float
+        (l10, l20), the natural lengths of the springs.
+    static_elongations : tuple of float
+        (z1r, z2r).
+    coils : int
+        Zig-zag periods drawn per spring.
+    """
+
+    rest_lengths: tuple[float, float]
+    static_elongations: tuple[float, float]
+    coils: int = 8
+
+
+Scene = Union[OscillatorScene, PendulumScene]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -269,17 +292,24 @@ def _decimate(n: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
 
 
-def _zigzag(x0: np.ndarray, x1: np.ndarray, coils: int, amplitude: float) -> np.ndarray:
-    """Zig-zag strips from x0 to x1 along x, shape (frames, points, 3); x1 < x0 draws mirrored."""
+def _zigzag(start: np.ndarray, end: np.ndarray, coils: int, amplitude: float) -> np.ndarray:
+    """Zig-zag strips from ``start`` to ``end`` (frames, 3), shape (frames, points, 3).
+
+    The zig-zag swings along y; an end before its start (a spring of negative length) draws
+    mirrored.
+    """
     lead = 0.1
     n = 2 * coils
     corners = lead + (1.0 - 2.0 * lead) * (np.arange(n) + 0.5) / n
     s = np.concatenate([[0.0, lead], corners, [1.0 - lead, 1.0]])
     y = np.concatenate([[0.0, 0.0], amplitude * (-1.0) ** np.arange(n), [0.0, 0.0]])
-    strips = np.zeros((len(x0), len(s), 3))
-    strips[:, :, 0] = x0[:, None] + (x1 - x0)[:, None] * s
-    strips[:, :, 1] = y
+    strips = start[:, None, :] + (end - start)[:, None, :] * s[None, :, None]
+    strips[:, :, 1] += y
     return strips
+
+
+def _on_x_axis(x: np.ndarray) -> np.ndarray:
+    return np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
 
 
 def log_scene_oscillator(
@@ -315,17 +345,9 @@ def log_scene_oscillator(
         ),
         static=True,
     )
-    for name, x0, x1 in (("spring1", zero, junction), ("spring2", junction, body)):
-        style = rr.LineStrips3D.from_fields(radii=[0.004], colors=[(200, 160, 40)])
-        rec.log(paths[name], style, static=True)
-        # Each (points, 3) strip of the (frames, points, 3) array becomes one row.
-        strips = _zigzag(x0, x1, scene.coils, 0.4 * half)
-        rec.send_columns(paths[name], indexes=[tau], columns=rr.LineStrips3D.columns(strips=strips))
-    rec.log(
-        paths["junction"],
-        rr.Ellipsoids3D(radii=[0.4 * half], colors=[(220, 60, 60)], fill_mode="solid"),
-        static=True,
-    )
+    points = {"wall": _on_x_axis(zero), "junction": _on_x_axis(junction), "body": _on_x_axis(body)}
+    _log_springs(rec, paths, points, tau, scene.coils, 0.4 * half)
+    _log_junction(rec, paths["junction"], 0.4 * half)
     # The body's attachment point is its left face, so the box extends to +x from there.
     rec.log(
         paths["body"],
@@ -337,18 +359,66 @@ def log_scene_oscillator(
         ),
         static=True,
     )
-    for name, x in (("junction", junction), ("body", body)):
-        rec.send_columns(
-            paths[name],
-            indexes=[tau],
-            columns=rr.Transform3D.columns(translation=np.column_stack([x, zero, zero])),
-        )
+    _log_moving(rec, paths, points, tau, ("junction", "body"))
+    return (SCENE_PATH, *paths.values())
+
+
+def _log_springs(rec, paths, points, tau, coils: int, amplitude: float) -> None:
+    """Spring 1 from the anchor ("wall" or "pivot") to the junction, spring 2 on to the body."""
+    anchor = points.get("wall", points.get("pivot"))
+    for name, start, end in (("spring1", anchor, points["junction"]), ("spring2", points["junction"], points["body"])):
+        rec.log(paths[name], rr.LineStrips3D.from_fields(radii=[0.004], colors=[(200, 160, 40)]), static=True)
+        # Each (points, 3) strip of the (frames, points, 3) array becomes one row.
+        strips = _zigzag(start, end, coils, amplitude)
+        rec.send_columns(paths[name], indexes=[tau], columns=rr.LineStrips3D.columns(strips=strips))
+
+
+def _log_junction(rec, path: str, radius: float) -> None:
+    rec.log(path, rr.Ellipsoids3D(radii=[radius], colors=[(220, 60, 60)], fill_mode="solid"), static=True)
+
+
+def _log_moving(rec, paths, points, tau, names) -> None:
+    for name in names:
+        rec.send_columns(paths[name], indexes=[tau], columns=rr.Transform3D.columns(translation=points[name]))
+
+
+def log_scene_pendulum(rec: rr.RecordingStream, scene: PendulumScene, trajectory: Trajectory) -> tuple[str, ...]:
+    """Log the pivot, the two springs along the rod, the junction and the bob, swinging.
+
+    Returns
+    -------
+    tuple of str
+        The entity paths logged, ``/scene`` included.
+    """
+    frames = _decimate(len(trajectory.t), MAX_SCENE_FRAMES)
+    tau = _tau_column(trajectory.t[frames])
+    (l10, _), (z1r, z2r) = scene.rest_lengths, scene.static_elongations
+    z1, z2, phi = (trajectory[name][frames] for name in ("z1", "z2", "phi"))
+    rod = np.column_stack([np.sin(phi), np.zeros_like(phi), -np.cos(phi)])
+    points = {
+        "pivot": np.zeros_like(rod),
+        "junction": (l10 + z1r + z1)[:, None] * rod,
+        "body": (1.0 + z1 + z2)[:, None] * rod,
+    }
+    paths = {name: f"{SCENE_PATH}/{name}" for name in ("pivot", "spring1", "spring2", "junction", "body")}
+    radius = 0.03
+    rec.log(SCENE_PATH, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.log(
+        paths["pivot"],
+        rr.Boxes3D(centers=[[0, 0, radius]], half_sizes=[[4 * radius, 4 * radius, radius]], colors=[(120, 120, 120)]),
+        static=True,
+    )
+    _log_springs(rec, paths, points, tau, scene.coils, radius)
+    _log_junction(rec, paths["junction"], 0.5 * radius)
+    rec.log(paths["body"], rr.Ellipsoids3D(radii=[2 * radius], colors=[(31, 119, 180)], fill_mode="solid"), static=True)
+    _log_moving(rec, paths, points, tau, ("junction", "body"))
     return (SCENE_PATH, *paths.values())
 
 
 SceneLogger = Callable[[rr.RecordingStream, Scene, Trajectory], tuple[str, ...]]
 _SCENE_LOGGERS: Mapping[type, SceneLogger] = {
     OscillatorScene: log_scene_oscillator,
+    PendulumScene: log_scene_pendulum,
 }
 
 

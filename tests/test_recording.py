@@ -195,7 +195,7 @@ def test_sources_off_the_common_grid_are_rejected(tmp_path):
 def test_spring_with_negative_length_still_draws():
     x0 = np.array([0.0, 0.5])
     x1 = np.array([0.3, 0.2])  # second spring is compressed past zero length
-    strips = recording._zigzag(x0, x1, coils=4, amplitude=0.01)
+    strips = recording._zigzag(recording._on_x_axis(x0), recording._on_x_axis(x1), coils=4, amplitude=0.01)
     assert strips.shape[0] == 2 and strips.shape[2] == 3
     assert np.allclose(strips[:, 0, 0], x0) and np.allclose(strips[:, -1, 0], x1)
     assert np.all(np.isfinite(strips))
