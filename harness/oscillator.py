@@ -7,7 +7,6 @@ without importing MuJoCo, so that a refusal is fast; `execute` then runs the sol
 from __future__ import annotations
 
 import dataclasses
-import enum
 import math
 import time
 
@@ -16,6 +15,7 @@ import numpy as np
 from harness import exact, msm
 from harness.comparison import Comparison, compare
 from harness.errors import OptionError
+from harness.flags import Flag, FlagKind, divergence_flags, negative_length_flags
 from harness.metrics import max_abs_difference
 from harness.mujoco_options import MujocoOptions, Timestep, choose_timestep
 from harness.params import AmplitudePhase, PositionVelocity, require_finite
@@ -32,19 +32,6 @@ SIGNALS = ("z1", "z2", "x")
 #: period error of 8.5 %, Fig. 2(b) 0.73 % with waveform error 0.3 %.
 MSM_POOR_PERIOD_ERROR = 0.01
 MSM_POOR_WAVEFORM_ERROR = 0.05
-
-
-class FlagKind(enum.Enum):
-    NEGATIVE_SPRING_LENGTH = "negative_spring_length"
-    MSM_NOT_APPLICABLE = "msm_not_applicable"
-    MSM_POOR = "msm_poor"
-    MUJOCO_DIVERGED = "mujoco_diverged"
-
-
-@dataclasses.dataclass(frozen=True)
-class Flag:
-    kind: FlagKind
-    message: str
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,17 +131,10 @@ def massless_energy(chain: SeriesChain):
 
 
 def _flags(prepared: PreparedRun, mujoco_solution, msm_solution, waveform_errors) -> tuple[Flag, ...]:
-    flags = []
-    rest = prepared.scaled.case.params.rest_lengths
-    for i, (rest_length, z_max) in enumerate(zip(rest, prepared.turning.elongations), start=1):
-        if rest_length - z_max < 0.0:
-            flags.append(
-                Flag(
-                    FlagKind.NEGATIVE_SPRING_LENGTH,
-                    f"spring {i} is compressed to length {rest_length - z_max:.4g} L < 0 (unphysical; "
-                    f"natural length {rest_length:.4g} L, amplitude {z_max:.4g} L)",
-                )
-            )
+    # The motion is symmetric: each spring's least elongation is minus its amplitude.
+    flags = negative_length_flags(
+        prepared.scaled.case.params.rest_lengths, [-z for z in prepared.turning.elongations], unit="L"
+    )
     if not prepared.inversion.applicable:
         flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}"))
     else:
@@ -170,9 +150,7 @@ def _flags(prepared: PreparedRun, mujoco_solution, msm_solution, waveform_errors
                     f"{epsilon:.3g} is not small (eq. (10))",
                 )
             )
-    if mujoco_solution.diverged_at is not None:
-        flags.append(Flag(FlagKind.MUJOCO_DIVERGED, f"MuJoCo diverged at tau = {mujoco_solution.diverged_at:.6g}"))
-    return tuple(flags)
+    return tuple(flags + divergence_flags(mujoco_solution.diverged_at))
 
 
 def predicted_junction_inertia_error(reference: ReferenceSolution, grid: np.ndarray, time_scale: float) -> float:

@@ -16,7 +16,8 @@ from collections.abc import Mapping, Sequence
 from harness import __version__
 from harness.comparison import Comparison
 from harness.mujoco_options import MujocoOptions, Timestep
-from harness.oscillator import SIGNALS, Flag, OscillatorRun
+from harness.flags import Flag
+from harness.oscillator import SIGNALS, OscillatorRun
 from harness.params import Scales
 
 SOURCES = ("reference", "msm", "mujoco")
