@@ -1,11 +1,12 @@
-"""Building an oscillator case from a preset and NAME=VALUE overrides.
+"""Building a case from a preset and NAME=VALUE overrides, by one `CaseSchema` per system.
 
-The same rules serve the CLI's ``--set`` and, later, scenario files:
+The same rules serve the CLI's ``--set`` and, later, scenario files (oscillator names shown):
 
 - dimensionless names: lam, alpha1, alpha2, l1_fraction;
 - physical names (SI): m, k1, k2, Lambda1, Lambda2, L10, L20; they edit the physical form of
   the preset (with m = L = k_e = 1 for a dimensionless preset), which is then converted back;
-- initial state, one group only: (b0, psi0), or (z0, v0), or physical (Z0 [m], V0 [m/s]).
+- initial state, one group only: (b0, psi0), or (z0, v0), or physical (Z0 [m], V0 [m/s]);
+  names of the group left out keep the preset's value if its state is of that kind.
 
 Mixing dimensionless and physical parameter names, or two initial-state groups, is refused:
 there would be no single meaning for the result.
@@ -14,41 +15,83 @@ there would be no single meaning for the result.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from harness.errors import ParameterError
-from harness.params import (
-    PRESETS,
-    AmplitudePhase,
-    OscillatorCase,
-    PhysicalOscillatorParams,
-    PositionVelocity,
-    Scales,
-    require_finite,
+from harness.params import PRESETS, AmplitudePhase, PositionVelocity, Scales, require_finite
+
+@dataclasses.dataclass(frozen=True)
+class InitialGroup:
+    """One way of giving the initial state.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The ``--set`` names of the group.
+    kind : type
+        The initial-state dataclass it builds.
+    defaults : mapping
+        Values of names not given (when the preset's state is of another kind).
+    to_fields : callable or None
+        (values, scales) -> the fields of ``kind``, for groups in physical units.
+    """
+
+    names: tuple[str, ...]
+    kind: type
+    defaults: Mapping[str, float]
+    to_fields: Callable[[Mapping[str, float], Scales], dict] | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class CaseSchema:
+    """What ``--set`` may say about one system's case."""
+
+    system: str
+    presets: Mapping[str, object]
+    default_preset: str
+    dimensionless_names: tuple[str, ...]
+    physical_names: tuple[str, ...]
+    initial_groups: Mapping[str, InitialGroup]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        groups = sum((g.names for g in self.initial_groups.values()), ())
+        return self.dimensionless_names + self.physical_names + groups
+
+
+OSCILLATOR = CaseSchema(
+    system="oscillator",
+    presets=PRESETS,
+    # Fig. 2(b): the case the MSM describes well.
+    default_preset="fig2b",
+    dimensionless_names=("lam", "alpha1", "alpha2", "l1_fraction"),
+    physical_names=("m", "k1", "k2", "Lambda1", "Lambda2", "L10", "L20"),
+    initial_groups={
+        "amplitude": InitialGroup(("b0", "psi0"), AmplitudePhase, {"b0": 0.0, "psi0": 0.0}),
+        "state": InitialGroup(("z0", "v0"), PositionVelocity, {"z0": 0.0, "v0": 0.0}),
+        "physical state": InitialGroup(
+            ("Z0", "V0"),
+            PositionVelocity,
+            {"Z0": 0.0, "V0": 0.0},
+            lambda v, scales: {"z0": v["Z0"] / scales.length, "v0": v["V0"] / (scales.length * scales.omega)},
+        ),
+    },
 )
-
-DIMENSIONLESS_NAMES = ("lam", "alpha1", "alpha2", "l1_fraction")
-PHYSICAL_NAMES = ("m", "k1", "k2", "Lambda1", "Lambda2", "L10", "L20")
-INITIAL_GROUPS = {"amplitude": ("b0", "psi0"), "state": ("z0", "v0"), "physical state": ("Z0", "V0")}
-ALL_NAMES = DIMENSIONLESS_NAMES + PHYSICAL_NAMES + sum(INITIAL_GROUPS.values(), ())
-
-#: The case when no preset is named: Fig. 2(b), the one the MSM describes well.
-DEFAULT_PRESET = "fig2b"
 
 
 @dataclasses.dataclass(frozen=True)
 class ScaledCase:
     """A case together with the scales that give its physical form."""
 
-    case: OscillatorCase
+    case: object
     scales: Scales
 
     @property
-    def physical(self) -> PhysicalOscillatorParams:
+    def physical(self):
         return self.case.params.to_physical(self.scales)
 
 
-def parse_assignments(assignments: list[str]) -> dict[str, float]:
+def parse_assignments(assignments: list[str], schema: CaseSchema = OSCILLATOR) -> dict[str, float]:
     """``["lam=8", ...]`` -> ``{"lam": 8.0}``, refusing unknown names, repeats and non-numbers."""
     values: dict[str, float] = {}
     for item in assignments:
@@ -56,21 +99,21 @@ def parse_assignments(assignments: list[str]) -> dict[str, float]:
         name = name.strip()
         if not sep:
             raise ParameterError(f"--set must be NAME=VALUE, got {item!r}")
-        if name not in ALL_NAMES:
-            raise ParameterError(f"--set name must be one of {', '.join(ALL_NAMES)}, got {name!r}")
+        if name not in schema.names:
+            raise ParameterError(f"--set name must be one of {', '.join(schema.names)}, got {name!r}")
         if name in values:
             raise ParameterError(f"--set {name} must be given once, got it twice")
         values[name] = require_finite(name, text.strip())
     return values
 
 
-def build_case(preset: str | None, overrides: Mapping[str, float]) -> ScaledCase:
-    """The preset's case (default `DEFAULT_PRESET`) with ``overrides`` applied; validated."""
-    if preset is not None and preset not in PRESETS:
-        raise ParameterError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
-    base = PRESETS[preset or DEFAULT_PRESET]
-    dimensionless = [n for n in DIMENSIONLESS_NAMES if n in overrides]
-    physical = [n for n in PHYSICAL_NAMES if n in overrides]
+def build_case(preset: str | None, overrides: Mapping[str, float], schema: CaseSchema = OSCILLATOR) -> ScaledCase:
+    """The preset's case (default ``schema.default_preset``) with ``overrides`` applied; validated."""
+    if preset is not None and preset not in schema.presets:
+        raise ParameterError(f"--preset must be one of {', '.join(schema.presets)}, got {preset!r}")
+    base = schema.presets[preset or schema.default_preset]
+    dimensionless = [n for n in schema.dimensionless_names if n in overrides]
+    physical = [n for n in schema.physical_names if n in overrides]
     if dimensionless and physical:
         raise ParameterError(
             f"--set must use dimensionless ({', '.join(dimensionless)}) or physical "
@@ -82,28 +125,25 @@ def build_case(preset: str | None, overrides: Mapping[str, float]) -> ScaledCase
     else:
         params = dataclasses.replace(base.params, **{n: overrides[n] for n in dimensionless})
         scales = Scales()
-    initial = _initial_state(base.initial, overrides, scales)
-    name = preset if preset and not overrides else (f"{preset}-custom" if preset else "oscillator")
-    return ScaledCase(OscillatorCase(params, initial, name), scales)
+    initial = _initial_state(schema, base.initial, overrides, scales)
+    name = preset if preset and not overrides else (f"{preset}-custom" if preset else schema.system)
+    return ScaledCase(dataclasses.replace(base, params=params, initial=initial, name=name), scales)
 
 
-def _initial_state(base, overrides: Mapping[str, float], scales: Scales):
-    given = [group for group, names in INITIAL_GROUPS.items() if any(n in overrides for n in names)]
+def _initial_state(schema: CaseSchema, base, overrides: Mapping[str, float], scales: Scales):
+    given = [key for key, group in schema.initial_groups.items() if any(n in overrides for n in group.names)]
     if len(given) > 1:
         raise ParameterError(
-            "initial state must be one group of " + " or ".join(f"({', '.join(n)})" for n in INITIAL_GROUPS.values())
+            "initial state must be one group of "
+            + " or ".join(f"({', '.join(g.names)})" for g in schema.initial_groups.values())
             + f", got names from {' and '.join(given)}"
         )
     if not given:
         return base
-    group = given[0]
-    if group == "amplitude":
-        start = base if isinstance(base, AmplitudePhase) else AmplitudePhase(b0=overrides.get("b0", 0.0))
-        return dataclasses.replace(start, **{n: overrides[n] for n in INITIAL_GROUPS[group] if n in overrides})
-    if group == "state":
-        return PositionVelocity(overrides.get("z0", 0.0), overrides.get("v0", 0.0))
-    return PositionVelocity(
-        overrides.get("Z0", 0.0) / scales.length,
-        overrides.get("V0", 0.0) / (scales.length * scales.omega),
-    )
-
+    group = schema.initial_groups[given[0]]
+    values = {n: overrides.get(n, group.defaults[n]) for n in group.names}
+    if group.to_fields is not None:
+        return group.kind(**group.to_fields(values, scales))
+    if isinstance(base, group.kind):
+        values = {n: overrides.get(n, getattr(base, n)) for n in group.names}
+    return group.kind(**values)
