@@ -1,6 +1,7 @@
 """The one trajectory type every source produces, and the `Solution` contract behind it.
 
-All times are dimensionless (tau = omega t) and all lengths are in units of L = L10 + L20.
+All times are dimensionless (tau = omega t); lengths are in the system's unit (L = L10 + L20 for
+the oscillator, the static length L_s for the pendulum).
 A source (reference integrator, MSM formula, MuJoCo run) returns a `Solution`: something that
 can be evaluated at any time in [0, t_end]. Sampled sources (MuJoCo) are interpolated by cubic
 Hermite splines through their positions and velocities, so every source has a dense form.
@@ -26,7 +27,8 @@ class Trajectory:
     t : ndarray, shape (n,)
         Dimensionless time tau, increasing.
     signals : mapping of str to ndarray, shape (n,)
-        For the oscillator: "z1", "z2", "x" (= z1 + z2) and "v" (= dx/dtau).
+        Oscillator: "z1", "z2", "x" (= z1 + z2), "v" (= dx/dtau); pendulum: "z1", "z2", "z",
+        "phi", "v" (= dz/dtau), "omega" (= dphi/dtau). Sources may add more (e.g. "energy").
     """
 
     source: str
