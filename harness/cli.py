@@ -9,7 +9,7 @@ from pathlib import Path
 
 from harness.errors import HarnessInputError, OptionError
 from harness.mujoco_options import Integrator, MujocoOptions
-from harness.systems import SYSTEMS
+from harness.systems import SYSTEMS, write_outputs
 
 EXIT_INPUT_ERROR = 2
 
@@ -74,8 +74,7 @@ def _run(args: argparse.Namespace) -> int:
     run = system.execute(prepared)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"{system.run_name(prepared)}.rrd"
-    summary, record = system.outputs(run, path)
-    record(path)
+    summary = write_outputs(system, run, path)
     if args.json:
         print(text_table(summary), file=sys.stderr)
         print(to_json(summary))

@@ -24,7 +24,8 @@ from scipy.interpolate import CubicHermiteSpline
 from harness import callback, exact
 from harness.errors import OptionError
 from harness.mujoco_options import Integrator, MujocoOptions, SlowStart, Stiffness, choose_timestep
-from harness.params import OscillatorParams, PhysicalOscillatorParams, require_finite
+from harness.params import PhysicalOscillatorParams, require_finite
+from harness.slow_manifold import OscillatorManifold
 from harness.springs import SeriesChain
 from harness.trajectory import Trajectory
 
@@ -56,9 +57,11 @@ class MujocoSolution:
     t_end : float
         End of the valid interval (the last finite sample if the run diverged).
     samples : Trajectory
-        Every step: z1, z2, x, v and the harness-computed energy.
+        Every step: the system's signals (oscillator z1, z2, x, v; pendulum z1, z2, z, phi, v,
+        omega) and the harness-computed energy.
     rates : mapping of str to ndarray
-        d/dtau of z1, z2, x, v at the samples (z1', z2', v, x''), for Hermite interpolation.
+        d/dtau of every interpolated signal at the samples (oscillator: z1', z2', v, x''), for
+        Hermite interpolation.
     h : float
         Timestep, tau units.
     omega_j_max : float
@@ -68,7 +71,8 @@ class MujocoSolution:
     integrator : Integrator
     mu : float
     fast_mode_amplitude : float
-        max |z1 - z1_slow(x, v)| over the first fast cycles.
+        max |z1 - z1_slow| over the first fast cycles (z1_slow: the first-order slow manifold
+        at the sampled slow state).
     diverged_at : float or None
         tau at which the run blew up, or None.
     steps : int
@@ -96,65 +100,51 @@ class MujocoSolution:
         return {name: CubicHermiteSpline(t, self.samples[name], self.rates[name]) for name in self.rates}
 
     def evaluate(self, t: np.ndarray) -> Trajectory:
-        """Signals z1, z2, x, v (cubic Hermite) and energy (linear) at the times ``t``."""
+        """Every signal with a rate (cubic Hermite) and energy (linear) at the times ``t``."""
         t = np.asarray(t, dtype=float)
         signals = {name: spline(t) for name, spline in self._splines.items()}
         signals["energy"] = np.interp(t, self.samples.t, self.samples["energy"])
         return Trajectory(self.source, t, signals)
 
 
-@dataclasses.dataclass(frozen=True)
-class _SlowManifold:
-    """The massless chain and its first-order correction for a junction of mass mu."""
+def configure(spec: mujoco.MjSpec, options: MujocoOptions, h: float, omega: float) -> None:
+    """Timestep h (tau units) and integrator of ``options``; auto-reset off."""
+    spec.option.timestep = h / omega
+    spec.option.integrator = int(_MJ_INTEGRATORS[options.integrator])
+    # Divergence must show as divergence, not as a silent restart from qpos0.
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
 
-    params: OscillatorParams
-    mu: float
 
-    @functools.cached_property
-    def chain(self) -> SeriesChain:
-        return SeriesChain.cubic(self.params.stiffnesses, self.params.alphas)
+def scale_visuals(spec: mujoco.MjSpec, length: float) -> None:
+    """Scale every geom and site of a model drawn for unit length to ``length``."""
+    for geom in spec.geoms:
+        geom.pos = np.asarray(geom.pos) * length
+        geom.size = np.asarray(geom.size) * length
+    for site in spec.sites:
+        site.pos = np.asarray(site.pos) * length
+        site.size = np.asarray(site.size) * length
 
-    def balance(self, x: float) -> tuple[float, float, float]:
-        """(z1, r1, dr1/dx) on the massless manifold at x."""
-        _, z = self.chain.split(x)
-        r = self.chain.junction_sensitivities(z)
-        # r1 = g1/(g1+g2), g_i = 1/(c_i f_i'(z_i)), dz_i/dx = r_i.
-        parts = list(zip(self.chain.stiffnesses, self.chain.springs, z, r))
-        g = [1.0 / (c * s.slope(zi)) for c, s, zi, _ in parts]
-        dg = [-s.curvature(zi) * ri / (c * s.slope(zi) ** 2) for c, s, zi, ri in parts]
-        dr1 = (dg[0] * g[1] - g[0] * dg[1]) / (g[0] + g[1]) ** 2
-        return z[0], r[0], dr1
 
-    def acceleration(self, x: float) -> float:
-        """x'' = -(1 + lam) f2(z2) = -F on the manifold."""
-        return -self.chain.force_at(x)
+def set_mass(body: mujoco.MjsBody, mass: float, inertia: float) -> None:
+    """Explicit mass and isotropic inertia (kg m^2) at the body origin."""
+    body.explicitinertial = True
+    body.ipos = [0.0, 0.0, 0.0]
+    body.mass = mass
+    body.inertia = [inertia] * 3
 
-    def shift(self, x: float, v: float) -> float:
-        """delta: the z1 offset (x fixed) whose force imbalance gives the junction a1 = d2 z1/dtau2."""
-        lam = self.params.lam
-        z1, r1, dr1 = self.balance(x)
-        z2 = x - z1
-        a1 = r1 * self.acceleration(x) + dr1 * v * v
-        spring1, spring2 = self.chain.springs
-        stiffness = spring1.slope(z1) + lam * spring2.slope(z2)
-        return -self.mu * lam * a1 / ((1.0 + lam) * stiffness)
 
-    def z1(self, x: float, v: float) -> float:
-        """z1 on the slow manifold to first order in mu."""
-        return self.balance(x)[0] + self.shift(x, v)
-
-    def start(self, x0: float, v0: float, correct: bool) -> tuple[float, float]:
-        """(z1, z1') of the junction at tau = 0."""
-        z1, r1, _ = self.balance(x0)
-        rate = r1 * v0
-        if correct:
-            # d(delta)/dtau along the massless flow (x' = v, v' = x''); delta is O(mu), so a
-            # central difference with this step is accurate to O(mu eps^2).
-            eps = 1e-5
-            a0 = self.acceleration(x0)
-            rate += (self.shift(x0 + eps * v0, v0 + eps * a0) - self.shift(x0 - eps * v0, v0 - eps * a0)) / (2 * eps)
-            z1 += self.shift(x0, v0)
-        return z1, rate
+def set_spring(joint: mujoco.MjsJoint, k: float, k_cubic: float, offset: float, stiffness: Stiffness) -> None:
+    """Spring force -(k Z + k_cubic Z^3), Z = qpos + offset (SI), from the harness callback or
+    from MuJoCo's native polynomial stiffness (MuJoCo 4.0.1: -(a d + b d^2 + c d^3) with
+    d = qpos - springref, so springref = -offset)."""
+    if stiffness is Stiffness.NATIVE_POLYNOMIAL:
+        joint.stiffness = [k, 0.0, k_cubic]
+        joint.springref = -offset
+        joint.userdata = [0.0] * callback.USER_SIZE
+    else:
+        joint.stiffness = [0.0, 0.0, 0.0]
+        joint.springref = 0.0
+        joint.userdata = [callback.SPRING_TAG, k, k_cubic, offset]
 
 
 def build_model(physical: PhysicalOscillatorParams, options: MujocoOptions, h: float) -> mujoco.MjModel:
@@ -165,42 +155,97 @@ def build_model(physical: PhysicalOscillatorParams, options: MujocoOptions, h: f
     scales = physical.scales
     length = scales.length
     spec = mujoco.MjSpec.from_file(str(MODEL_PATH))
-    spec.option.timestep = h / scales.omega
-    spec.option.integrator = int(_MJ_INTEGRATORS[options.integrator])
-    # Divergence must show as divergence, not as a silent restart from qpos0.
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
-    for geom in spec.geoms:
-        geom.pos = np.asarray(geom.pos) * length
-        geom.size = np.asarray(geom.size) * length
-    for site in spec.sites:
-        site.pos = np.asarray(site.pos) * length
-        site.size = np.asarray(site.size) * length
+    configure(spec, options, h, scales.omega)
+    scale_visuals(spec, length)
     junction, body = spec.body("junction"), spec.body("body")
     junction.pos = [physical.L10, 0.0, 0.0]
     body.pos = [physical.L20, 0.0, 0.0]
     for frame, mass in ((junction, options.mu * physical.m), (body, physical.m)):
-        frame.explicitinertial = True
-        frame.mass = mass
         # Slides never rotate a body; the inertia only has to be positive.
-        frame.inertia = [mass * (0.05 * length) ** 2] * 3
+        set_mass(frame, mass, mass * (0.05 * length) ** 2)
     for name, k, cubic in (("z1", physical.k1, physical.Lambda1), ("z2", physical.k2, physical.Lambda2)):
-        joint = spec.joint(name)
-        if options.stiffness is Stiffness.NATIVE_POLYNOMIAL:
-            # MuJoCo 4.0.1: force = -(a d + b d^2 + c d^3), d = qpos - springref (springref = 0).
-            joint.stiffness = [k, 0.0, k * cubic]
-            joint.userdata = [0.0] * callback.USER_SIZE
-        else:
-            joint.stiffness = [0.0, 0.0, 0.0]
-            joint.userdata = [callback.SPRING_TAG, k, k * cubic, 0.0]
+        set_spring(spec.joint(name), k, k * cubic, 0.0, options.stiffness)
     return spec.compile()
 
 
-def _installed(stiffness: Stiffness):
+def installed(stiffness: Stiffness):
+    """The context holding the passive callback ``stiffness`` needs (none for native stiffness)."""
     if stiffness is Stiffness.CALLBACK:
         return callback.native_callback()
     if stiffness is Stiffness.PYTHON_CALLBACK:
         return callback.python_callback()
     return contextlib.nullcontext()
+
+
+@dataclasses.dataclass(frozen=True)
+class StepRun:
+    """Raw output of `run_steps`: SI samples up to the last valid step."""
+
+    times: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    steps: int
+    diverged_at: float | None
+    wall_seconds: float
+
+
+def run_steps(
+    model: mujoco.MjModel,
+    qpos0: np.ndarray,
+    qvel0: np.ndarray,
+    *,
+    t_end: float,
+    h: float,
+    omega: float,
+    bound: np.ndarray,
+    stiffness: Stiffness,
+) -> StepRun:
+    """Step ``model`` from (qpos0, qvel0) [SI] to tau = t_end, recording every step.
+
+    The callback ``stiffness`` needs is installed only around MjData creation and stepping
+    (the model is compiled before). A run is diverged at the first sample with some
+    |qpos_i| >= bound_i (or not finite) or at a MuJoCo bad-qacc warning; it is checked every
+    `_CHECK_EVERY` steps and the samples are cut just before the first bad one.
+    """
+    steps = math.ceil(t_end / h - 1e-9)
+    nq, nv = model.nq, model.nv
+    qpos = np.empty((steps + 1, nq))
+    qvel = np.empty((steps + 1, nv))
+    times = np.empty(steps + 1)
+    bound = np.asarray(bound, dtype=float)
+    badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    done = steps
+    with installed(stiffness):
+        data = mujoco.MjData(model)
+        data.qpos[:] = qpos0
+        data.qvel[:] = qvel0
+        data_qpos, data_qvel = data.qpos, data.qvel
+        qpos[0], qvel[0], times[0] = data_qpos, data_qvel, data.time
+        step = mujoco.mj_step
+        started = time.perf_counter()
+        for i in range(1, steps + 1):
+            step(model, data)
+            qpos[i] = data_qpos
+            qvel[i] = data_qvel
+            times[i] = data.time
+            if i % _CHECK_EVERY == 0 and (not np.all(np.abs(data_qpos) < bound) or data.warning[badqacc].number):
+                done = i
+                break
+        wall = time.perf_counter() - started
+        warned = data.warning[badqacc].number > 0
+
+    bad = np.flatnonzero(~np.all(np.abs(qpos[: done + 1]) < bound, axis=1))
+    diverged_at = None
+    if bad.size or warned:
+        first_bad = int(bad[0]) if bad.size else done
+        diverged_at = float(times[first_bad] * omega)
+        done = max(first_bad - 1, 1)
+    return StepRun(times[: done + 1], qpos[: done + 1], qvel[: done + 1], done, diverged_at, wall)
+
+
+def fast_cycles_steps(done: int, omega_j: float, h: float) -> int:
+    """Samples spanning the first `_FAST_CYCLES` fast cycles (at most ``done``)."""
+    return min(done, math.ceil(_FAST_CYCLES * 2.0 * math.pi / (omega_j * h)))
 
 
 def simulate_oscillator(
@@ -247,7 +292,7 @@ def _simulate(
     if t_end <= 0.0:
         raise OptionError(f"t_end must be > 0 (tau units), got {t_end!r}")
     params = physical.to_dimensionless()
-    manifold = _SlowManifold(params, options.mu)
+    manifold = OscillatorManifold(params, options.mu)
     turning = exact.amplitude(manifold.chain, x0=x0, v0=v0)
     timestep = choose_timestep(manifold.chain, turning, options, skip_checks=not check_stability)
     h, omega_j, limit = timestep.h, timestep.omega_j_max, timestep.limit
@@ -256,42 +301,15 @@ def _simulate(
 
     model = build_model(physical, options, h)
     length, omega = physical.scales.length, physical.scales.omega
-    steps = math.ceil(t_end / h - 1e-9)
-    qpos = np.empty((steps + 1, 2))
-    qvel = np.empty((steps + 1, 2))
-    times = np.empty(steps + 1)
-    bound = _DIVERGENCE_FACTOR * max(amplitude, 1e-12) * length
-    badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
-    done = steps
-    with _installed(options.stiffness):
-        data = mujoco.MjData(model)
-        data.qpos[:] = (length * z1, length * (x0 - z1))
-        data.qvel[:] = (length * omega * z1_rate, length * omega * (v0 - z1_rate))
-        data_qpos, data_qvel = data.qpos, data.qvel
-        qpos[0], qvel[0], times[0] = data_qpos, data_qvel, data.time
-        step = mujoco.mj_step
-        started = time.perf_counter()
-        for i in range(1, steps + 1):
-            step(model, data)
-            qpos[i] = data_qpos
-            qvel[i] = data_qvel
-            times[i] = data.time
-            if i % _CHECK_EVERY == 0 and (not np.all(np.abs(data_qpos) < bound) or data.warning[badqacc].number):
-                done = i
-                break
-        wall = time.perf_counter() - started
-        warned = data.warning[badqacc].number > 0
+    qpos0 = length * np.array([z1, x0 - z1])
+    qvel0 = length * omega * np.array([z1_rate, v0 - z1_rate])
+    bound = np.full(2, _DIVERGENCE_FACTOR * max(amplitude, 1e-12) * length)
+    run = run_steps(model, qpos0, qvel0, t_end=t_end, h=h, omega=omega, bound=bound, stiffness=options.stiffness)
+    done, diverged_at, wall = run.steps, run.diverged_at, run.wall_seconds
 
-    bad = np.flatnonzero(~np.all(np.abs(qpos[: done + 1]) < bound, axis=1))
-    diverged_at = None
-    if bad.size or warned:
-        first_bad = int(bad[0]) if bad.size else done
-        diverged_at = float(times[first_bad] * omega)
-        done = max(first_bad - 1, 1)
-
-    tau = times[: done + 1] * omega
-    z = qpos[: done + 1] / length
-    rate = qvel[: done + 1] / (length * omega)
+    tau = run.times * omega
+    z = run.qpos / length
+    rate = run.qvel / (length * omega)
     x, v = z[:, 0] + z[:, 1], rate[:, 0] + rate[:, 1]
     c1, c2 = params.stiffnesses
     spring1, spring2 = SeriesChain.cubic(params.stiffnesses, params.alphas).springs
@@ -300,7 +318,7 @@ def _simulate(
     # The body obeys x'' = -F2 / m exactly: the junction mass does not enter its equation.
     rates = {"z1": rate[:, 0], "z2": rate[:, 1], "x": v, "v": -c2 * spring2.force(z[:, 1])}
 
-    fast = min(done, math.ceil(_FAST_CYCLES * 2.0 * math.pi / (omega_j * h)))
+    fast = fast_cycles_steps(done, omega_j, h)
     fast_mode = max(abs(z[i, 0] - manifold.z1(x[i], v[i])) for i in range(fast + 1))
     return MujocoSolution(
         source="mujoco",

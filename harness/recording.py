@@ -392,7 +392,7 @@ def log_scene_pendulum(rec: rr.RecordingStream, scene: PendulumScene, trajectory
     """
     frames = _decimate(len(trajectory.t), MAX_SCENE_FRAMES)
     tau = _tau_column(trajectory.t[frames])
-    (l10, _), (z1r, z2r) = scene.rest_lengths, scene.static_elongations
+    l10, z1r = scene.rest_lengths[0], scene.static_elongations[0]
     z1, z2, phi = (trajectory[name][frames] for name in ("z1", "z2", "phi"))
     rod = np.column_stack([np.sin(phi), np.zeros_like(phi), -np.cos(phi)])
     points = {

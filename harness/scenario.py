@@ -126,7 +126,8 @@ def build_case(preset: str | None, overrides: Mapping[str, float], schema: CaseS
         params = dataclasses.replace(base.params, **{n: overrides[n] for n in dimensionless})
         scales = Scales()
     initial = _initial_state(schema, base.initial, overrides, scales)
-    name = preset if preset and not overrides else (f"{preset}-custom" if preset else schema.system)
+    # The outputs are named after the preset asked for, else after the system.
+    name = preset or schema.system
     return ScaledCase(dataclasses.replace(base, params=params, initial=initial, name=name), scales)
 
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from harness import exact, msm
 from harness.params import PRESETS, AmplitudePhase, OscillatorParams, PositionVelocity
-from harness.reference import oscillator_chain, solve_reference
+from harness.reference import oscillator_chain
 
 lam, a1, a2, b0, psi0, tau = sp.symbols("lambda alpha1 alpha2 b0 psi0 tau", real=True)
 GAMMA = 1 + 3 * b0**2 * (a2 + a1 * lam**3) / (8 * (1 + lam))

@@ -1,0 +1,241 @@
+"""The spring pendulum in MuJoCo: model geometry, spring forces, slow start, mu -> 0 limit."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from scipy import integrate
+
+from harness import callback
+from harness.errors import OptionError
+from harness.mujoco_options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
+from harness.params import Scales
+from harness.pendulum_mujoco import PendulumManifold, _simulate_pendulum, build_pendulum_model, simulate_pendulum
+from harness.pendulum_params import PendulumParams, PendulumState
+
+FIG6 = PendulumParams(lam=2.5, alpha1=0.35, alpha2=0.25, w=0.7)
+STATE = PendulumState(z0=0.2, v0=0.0, phi0=0.27, omega0=0.0)
+SPIN = PendulumState(z0=-0.05, v0=0.1, phi0=0.0, omega0=0.4)  # starts with phi' and r' != 0
+SWING = 2.0 * math.pi / FIG6.w  # linearised swing period, tau units
+SIGNALS = ("z1", "z2", "phi", "v", "omega")
+
+
+def assert_nothing_installed() -> None:
+    assert callback.installed_callback_count() == 0
+    assert mujoco.get_mjcb_passive() is None
+
+
+@pytest.fixture(autouse=True)
+def clean_callback():
+    assert_nothing_installed()
+    yield
+    assert_nothing_installed()
+
+
+def run(*, t_end=2 * SWING, params=FIG6, state=STATE, scales=Scales(), **options):
+    return simulate_pendulum(params.to_physical(scales), state=state, t_end=t_end, options=MujocoOptions(**options))
+
+
+def max_difference(a, b, names=SIGNALS) -> float:
+    assert a.samples.t.shape == b.samples.t.shape
+    return max(float(np.max(np.abs(a.samples[name] - b.samples[name]))) for name in names)
+
+
+def massless_reference(params: PendulumParams, state: PendulumState, t_end: float):
+    """``evaluate(t)`` of the massless pendulum: harness.pendulum_reference if present, else a
+    DOP853 integration of the equations in the chain force F written here."""
+    try:
+        from harness.pendulum_reference import solve_pendulum_reference
+    except ImportError:
+        pass
+    else:
+        return solve_pendulum_reference(params, state, t_end=t_end).evaluate
+
+    chain, w2 = params.chain, params.w**2
+    static = params.static_elongations
+    s = sum(static)
+
+    def rhs(_t, y):
+        force, v, phi, omega = y
+        z = chain.elongations(force)
+        r = 1.0 + sum(z) - s
+        return [v / chain.compliance(z), r * omega**2 + w2 * math.cos(phi) - force, omega, -(2 * v * omega + w2 * math.sin(phi)) / r]
+
+    y0 = [chain.force_at(s + state.z0), state.v0, state.phi0, state.omega0]
+    sol = integrate.solve_ivp(rhs, (0.0, t_end), y0, method="DOP853", rtol=1e-12, atol=1e-13, dense_output=True)
+
+    def evaluate(t):
+        force, _, phi, _ = sol.sol(t)
+        z = chain.elongations(force)
+        return {"z1": z[0] - static[0], "z2": z[1] - static[1], "phi": phi}
+
+    return evaluate
+
+
+def test_model_geometry_gravity_and_masses():
+    physical = FIG6.to_physical(Scales(mass=2.0, length=0.5, stiffness=3.0))
+    mu = 1e-3
+    model = build_pendulum_model(physical, MujocoOptions(mu=mu), h=0.01)
+    m, g = physical.m, physical.g
+    (z1r, _), length = physical.static_elongations, physical.scales.length
+    # Rod (mass on the hinge axis), junction mu m, bob m; nothing derived from geoms.
+    np.testing.assert_array_equal(model.body_mass, [0.0, mu * m, mu * m, m])
+    assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    assert model.jnt_user[model.joint("phi").id][0] != callback.SPRING_TAG
+    phi = 0.3
+    with callback.native_callback():
+        data = mujoco.MjData(model)
+        data.qpos[:] = (phi, 0.0, 0.0)
+        mujoco.mj_forward(model, data)
+        net = data.qfrc_passive - data.qfrc_bias
+        bob, junction = data.body("bob").xpos.copy(), data.body("junction").xpos.copy()
+    # qpos = 0 is the massless static point: bob at radius L_s, junction at L10 + Z1r, swung by
+    # phi towards -x in the x-z plane.
+    np.testing.assert_allclose(bob, length * np.array([-math.sin(phi), 0.0, -math.cos(phi)]), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(junction), physical.L10 + z1r, rtol=1e-14)
+    # Each spring carries the weight m g there, so along the rod only gravity's excess on the
+    # junction and the bob's cos phi deficit remain; the hinge feels the restoring torque.
+    expected = [
+        -g * math.sin(phi) * (m * length + mu * m * (physical.L10 + z1r)),
+        (1 + mu) * m * g * math.cos(phi) - m * g,
+        m * g * math.cos(phi) - m * g,
+    ]
+    np.testing.assert_allclose(net, expected, rtol=1e-12, atol=1e-12 * m * g)
+
+
+def test_callback_matches_native_polynomial_stiffness():
+    ours = run(t_end=3 * SWING, stiffness=Stiffness.CALLBACK)
+    native = run(t_end=3 * SWING, stiffness=Stiffness.NATIVE_POLYNOMIAL)
+    # Same law, only the rounding of k Z + k Lambda Z^3 (Z = qpos + Z_r vs qpos - springref)
+    # differs: measured 8e-16 over 4 swings; the brief's bound is 1e-12.
+    assert max_difference(ours, native) <= 1e-12
+    assert ours.diverged_at is None and ours.steps > 5000
+
+
+def test_no_callback_left_after_run_exception_and_refused_dt(monkeypatch):
+    solution = run(t_end=1.0)
+    assert_nothing_installed()
+    dt = 1.01 * solution.stability_limit
+    with pytest.raises(OptionError, match=rf"dt must be in \(0, {solution.stability_limit:.6g}\] .*got {dt!r}"):
+        run(t_end=1.0, dt=dt)
+    assert_nothing_installed()
+    assert solution.stability_limit == pytest.approx(STABILITY_LIMIT[Integrator.RK4] * solution.h)
+
+    def boom(model, data):
+        assert callback.installed_callback_count() == 1
+        raise FloatingPointError("step failed")
+
+    monkeypatch.setattr(mujoco, "mj_step", boom)
+    with pytest.raises(FloatingPointError, match="step failed"):
+        run(t_end=1.0)
+    assert_nothing_installed()
+
+
+@pytest.mark.parametrize("state", [STATE, SPIN], ids=["released", "spinning"])
+def test_first_order_start_leaves_a_smaller_fast_mode_than_balance(state):
+    first = run(t_end=1.0, state=state, slow_start=SlowStart.FIRST_ORDER)
+    balance = run(t_end=1.0, state=state, slow_start=SlowStart.BALANCE)
+    # BALANCE misplaces the junction by delta = O(mu): measured 1.19e-5 (released) and
+    # 8.6e-6 (spinning, where the centripetal term mu r_j phi'^2 counts) at mu = 1e-4; the
+    # first-order start leaves O(mu^2), measured 9.9e-10 and 6.7e-10. Demand 100x.
+    assert first.fast_mode_amplitude < 1e-2 * balance.fast_mode_amplitude
+    assert balance.fast_mode_amplitude > 1e-6
+    # And it is O(mu^2): at mu = 1e-3 it is ~100x larger (measured 100x and 128x).
+    coarse = run(t_end=1.0, state=state, mu=1e-3)
+    assert 30.0 < coarse.fast_mode_amplitude / first.fast_mode_amplitude < 300.0
+
+
+def test_hermite_rates_are_the_derivatives_of_the_samples():
+    solution = run(t_end=2 * SWING, state=SPIN)
+    h, samples = solution.h, solution.samples
+    # Fourth-order central differences (error O(h^4) ~ 1e-10 here) of the sampled signals
+    # against the model's exact rates: measured <= 1e-10, v 2.4e-9 (spring 2's force carries
+    # the unresolved 1e-9 fast mode). The junction's share of the hinge's angular momentum
+    # alone changes omega' by ~1e-6, so a missing term shows.
+    tolerances = {"z": 1e-9, "phi": 1e-9, "v": 1e-7, "omega": 1e-8}
+    for name, tolerance in tolerances.items():
+        y = samples[name]
+        derivative = (-y[4:] + 8 * y[3:-1] - 8 * y[1:-3] + y[:-4]) / (12 * h)
+        assert np.max(np.abs(derivative - solution.rates[name][2:-2])) <= tolerance, name
+
+
+def test_error_against_the_massless_pendulum_is_linear_in_mu():
+    t_end = 2 * SWING
+    reference = massless_reference(FIG6, STATE, t_end)
+    mus = np.array([1e-2, 1e-3, 1e-4])
+    errors = []
+    for mu in mus:
+        solution = run(t_end=t_end, mu=mu)
+        t = np.linspace(0.0, solution.t_end, 1501)
+        ours, ref = solution.evaluate(t), reference(t)
+        errors.append(max(float(np.max(np.abs(ours[n] - ref[n]))) for n in ("z1", "z2", "phi")))
+    slope = np.polyfit(np.log(mus), np.log(errors), 1)[0]
+    # The junction's inertia perturbs the slow motion by O(mu) (measured errors 6.1e-3,
+    # 6.1e-4, 6.1e-5; slope 0.9999). RK4 error (h^4 ~ mu^2) and the O(mu^2) fast mode stay
+    # below it; the brief's band is 1 +- 0.1.
+    assert abs(slope - 1.0) <= 0.1, (slope, errors)
+    assert errors[-1] < 1e-3
+
+
+def test_energy_is_conserved_and_interpolation_hits_the_samples():
+    solution = run(t_end=4 * SWING)
+    energy = solution.samples["energy"]
+    # RK4 at h omega_j = 1 on a conservative model, energy computed with every inertia the
+    # model has: measured drift 1.3e-13 (|E| = 0.33) over 4 swings.
+    assert np.ptp(energy) <= 1e-10 * abs(energy[0])
+    resampled = solution.evaluate(solution.samples.t[::97])
+    for name in (*SIGNALS, "z"):
+        # A Hermite spline passes through its nodes exactly, up to rounding of O(1) values.
+        np.testing.assert_allclose(resampled[name], solution.samples[name][::97], rtol=0, atol=1e-14)
+    # Between nodes the Hermite rates must be the model's: midpoints of the slow signals agree
+    # with a run of half the step to O(h^4) (measured <= 1.1e-11, v the largest); a wrong rate
+    # would leave O(h^2) ~ 1e-5. z1 and z2 alone also carry the O(mu^2) fast mode (~1e-9 at
+    # h omega_j = 1, unresolved by the spline), so they are checked through z = z1 + z2.
+    fine = run(t_end=1.0, dt=0.5 * solution.h)
+    mid = fine.samples.t[1:-1:2]
+    coarse = solution.evaluate(mid)
+    for name in ("z", "phi", "v", "omega"):
+        assert np.max(np.abs(coarse[name] - fine.samples[name][1:-1:2])) <= 1e-9, name
+    assert solution.source == "mujoco" and solution.diverged_at is None
+
+
+def test_run_is_independent_of_physical_units():
+    canonical = run(t_end=3.0)
+    scaled = run(t_end=3.0, scales=Scales(mass=2.5, length=0.3, stiffness=40.0))
+    assert scaled.h == pytest.approx(canonical.h, rel=1e-12)
+    # Same dimensionless problem; unit conversions round at 1e-16 per step, and the bodies'
+    # tiny hinge inertia (floored at 1e-13 kg m^2) differs by ~1e-12 m L_s^2 between units:
+    # measured 2.5e-13.
+    assert max_difference(scaled, canonical) <= 1e-11
+
+
+def test_turning_point_bounds_the_chain_force():
+    solution = run(t_end=2 * SWING)
+    manifold = PendulumManifold(FIG6, solution.mu)
+    turning = manifold.turning_point(STATE)
+    z2r = FIG6.static_elongations[1]
+    c2, spring2 = FIG6.chain.stiffnesses[1], FIG6.chain.springs[1]
+    force = c2 * spring2.force(z2r + solution.samples["z2"])
+    # Conservative by construction (energy conservation with cos phi = 1): the bound's force
+    # exceeds the motion's largest, but not wildly (measured 0.808 vs 0.715, weight 0.49).
+    assert np.max(force) <= turning.force
+    assert turning.force < 1.5 * np.max(force)
+
+
+def test_dt_over_the_limit_diverges_and_is_detected(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs warnings to MUJOCO_LOG.TXT
+    limit = run(t_end=0.1).stability_limit
+
+    def attempt(factor):
+        options = MujocoOptions(dt=factor * limit)
+        return _simulate_pendulum(FIG6.to_physical(), state=STATE, t_end=5.0, options=options, check_stability=False)
+
+    # The oscillator's RK4 limit holds here too (the junction mode is the same): 10% over it the
+    # run blows up (measured at tau = 0.55), 2% under it stays bounded.
+    blown = attempt(1.1)
+    assert blown.diverged_at is not None and blown.diverged_at < 5.0
+    assert np.all(np.isfinite(blown.samples["z1"])) and blown.t_end < blown.diverged_at
+    assert attempt(0.98).diverged_at is None
