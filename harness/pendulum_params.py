@@ -63,9 +63,9 @@ class PendulumParams:
         object.__setattr__(self, "alpha1", require_nonnegative("alpha1", self.alpha1))
         object.__setattr__(self, "alpha2", require_nonnegative("alpha2", self.alpha2))
         object.__setattr__(self, "l1_fraction", require_open_unit("l1_fraction", self.l1_fraction))
-        w = require_positive("w", self.w)
+        w = require_finite("w", self.w)
         bound = swing_frequency_bound(self.lam, self.alpha1, self.alpha2)
-        if not w < bound:
+        if not 0.0 < w < bound:
             raise ParameterError(
                 f"w must be in (0, {bound:.6g}) (the natural length 1 - z1r - z2r must be > 0 at "
                 f"lam = {self.lam:g}, alpha1 = {self.alpha1:g}, alpha2 = {self.alpha2:g}), got {self.w!r}"
