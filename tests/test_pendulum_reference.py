@@ -260,6 +260,25 @@ def test_paper_length_unit_reading_swings_faster_by_sqrt_of_one_plus_s_L(w):
     assert ratio > 1.04
 
 
+@pytest.mark.parametrize("w", [0.3, 0.7, 1.0])
+def test_same_numbers_read_in_the_natural_unit_swing_slower_by_sqrt_of_one_plus_s(w):
+    # ERRATA item 5 in its own reading: the same numbers (lam, alpha_i, w) taken in the unit L
+    # give the radius 1 + z1r + z2r + z1 + z2 instead of 1 + z1 + z2, so the swing is slower by
+    # sqrt(1 + s). With the Fig. 6 springs s = 0.094, 0.476, 0.90 at w = 0.3, 0.7, 1.0: 4.6 %,
+    # 21.5 % and 37.8 % longer, the 4-38 % of the claim.
+    from harness.pendulum_reference import _solve
+
+    params = PendulumParams(lam=FIG6.lam, alpha1=FIG6.alpha1, alpha2=FIG6.alpha2, w=w)
+    s = sum(params.static_elongations)
+    state, t_end = PendulumState(0.0, 0.0, 0.01, 0.0), _swing_periods(params, 5)
+    ls_reading = solve_pendulum_reference(params, state, t_end=t_end)
+    l_reading = _solve(params.chain, w, 1.0 + s, state, t_end * math.sqrt(1.0 + s), 1e-12, "L reading")
+    ratio = swing_and_longitudinal_periods(l_reading)[1] / swing_and_longitudinal_periods(ls_reading)[1]
+    # Linear pendulums of lengths 1 + s and 1 up to O(amplitude^2) = 1e-4 shifts.
+    assert ratio == pytest.approx(math.sqrt(1.0 + s), rel=5e-4)
+    assert 1.04 < ratio < 1.39
+
+
 # --- 4. limits -------------------------------------------------------------------------------
 
 LINEAR = PendulumParams(lam=2.5, alpha1=0.0, alpha2=0.0, w=0.7)
