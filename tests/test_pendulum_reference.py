@@ -264,8 +264,8 @@ def test_paper_length_unit_reading_swings_faster_by_sqrt_of_one_plus_s_L(w):
 def test_same_numbers_read_in_the_natural_unit_swing_slower_by_sqrt_of_one_plus_s(w):
     # ERRATA item 5 in its own reading: the same numbers (lam, alpha_i, w) taken in the unit L
     # give the radius 1 + z1r + z2r + z1 + z2 instead of 1 + z1 + z2, so the swing is slower by
-    # sqrt(1 + s). With the Fig. 6 springs s = 0.094, 0.476, 0.90 at w = 0.3, 0.7, 1.0: 4.6 %,
-    # 21.5 % and 37.8 % longer, the 4-38 % of the claim.
+    # sqrt(1 + s). With the Fig. 6 springs s = 0.090, 0.476, 0.908 at w = 0.3, 0.7, 1.0: 4.4 %,
+    # 21.5 % and 38.1 % longer, the 4-38 % of the claim.
     from harness.pendulum_reference import _solve
 
     params = PendulumParams(lam=FIG6.lam, alpha1=FIG6.alpha1, alpha2=FIG6.alpha2, w=w)
