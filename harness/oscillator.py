@@ -14,11 +14,10 @@ import numpy as np
 
 from harness import exact, msm
 from harness.comparison import Comparison, compare
-from harness.errors import OptionError
 from harness.flags import Flag, FlagKind, divergence_flags, negative_length_flags
 from harness.metrics import max_abs_difference
 from harness.mujoco_options import MujocoOptions, Timestep, choose_timestep
-from harness.params import AmplitudePhase, PositionVelocity, require_finite
+from harness.params import AmplitudePhase, PositionVelocity, require_run_length
 from harness.reference import ReferenceSolution, oscillator_chain, solve_reference
 from harness.scenario import ScaledCase
 from harness.springs import SeriesChain
@@ -53,10 +52,7 @@ class RunOptions:
     mujoco: MujocoOptions = MujocoOptions()
 
     def __post_init__(self) -> None:
-        periods = require_finite("periods", self.periods, OptionError)
-        if not 0.0 < periods <= 1e4:
-            raise OptionError(f"periods must be in (0, 10000], got {self.periods!r}")
-        object.__setattr__(self, "periods", periods)
+        object.__setattr__(self, "periods", require_run_length(self.periods))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Union
 
 from harness.errors import HarnessInputError, ParameterError
 
@@ -28,6 +27,16 @@ def require_finite(name: str, value: float, error: type[HarnessInputError] = Par
         raise error(f"{name} must be a finite real number, got {value!r}") from None
     if not math.isfinite(number):
         raise error(f"{name} must be a finite real number, got {value!r}")
+    return number
+
+
+def require_run_length(periods: float) -> float:
+    """A run's length in periods: in (0, 10000]."""
+    from harness.errors import OptionError
+
+    number = require_finite("periods", periods, OptionError)
+    if not 0.0 < number <= 1e4:
+        raise OptionError(f"periods must be in (0, 10000], got {periods!r}")
     return number
 
 
@@ -208,20 +217,19 @@ class PositionVelocity:
             raise ParameterError("z0 and v0 must not both be 0 (that is no motion), got z0 = v0 = 0")
 
 
-InitialState = Union[AmplitudePhase, PositionVelocity]
 
 
 @dataclasses.dataclass(frozen=True)
-class OscillatorCase:
-    """A system and its initial state: what every solver is given."""
+class Case:
+    """A system's parameters and initial state, and the name of its outputs: what solvers get."""
 
-    params: OscillatorParams
-    initial: InitialState
-    name: str = "oscillator"
+    params: object
+    initial: object
+    name: str
 
 
-PRESETS: dict[str, OscillatorCase] = {
+PRESETS: dict[str, Case] = {
     # Fig. 2 of the paper, caption values.
-    "fig2a": OscillatorCase(OscillatorParams(lam=8.0, alpha1=0.8, alpha2=1.4), AmplitudePhase(0.1, 0.0), "fig2a"),
-    "fig2b": OscillatorCase(OscillatorParams(lam=0.1, alpha1=1.9, alpha2=1.4), AmplitudePhase(0.5, 0.0), "fig2b"),
+    "fig2a": Case(OscillatorParams(lam=8.0, alpha1=0.8, alpha2=1.4), AmplitudePhase(0.1, 0.0), "fig2a"),
+    "fig2b": Case(OscillatorParams(lam=0.1, alpha1=1.9, alpha2=1.4), AmplitudePhase(0.5, 0.0), "fig2b"),
 }

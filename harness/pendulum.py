@@ -15,10 +15,10 @@ import time
 import numpy as np
 
 from harness.comparison import Comparison, compare
-from harness.errors import OptionError, ParameterError
+from harness.errors import ParameterError
 from harness.flags import Flag, FlagKind, divergence_flags, negative_length_flags
 from harness.mujoco_options import MujocoOptions, Timestep, choose_timestep
-from harness.params import require_finite
+from harness.params import require_run_length
 from harness.pendulum_msm import (
     PendulumInversion,
     PendulumMsmSolution,
@@ -73,10 +73,7 @@ class PendulumRunOptions:
     mujoco: MujocoOptions = MujocoOptions()
 
     def __post_init__(self) -> None:
-        periods = require_finite("periods", self.periods, OptionError)
-        if not 0.0 < periods <= 1e4:
-            raise OptionError(f"periods must be in (0, 10000], got {self.periods!r}")
-        object.__setattr__(self, "periods", periods)
+        object.__setattr__(self, "periods", require_run_length(self.periods))
 
 
 @dataclasses.dataclass(frozen=True)

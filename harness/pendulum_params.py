@@ -20,10 +20,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Union
 
 from harness.errors import ParameterError
-from harness.params import Scales, require_finite, require_nonnegative, require_open_unit, require_positive
+from harness.params import Case, Scales, require_finite, require_nonnegative, require_open_unit, require_positive
 from harness.springs import CubicSpring, SeriesChain
 
 
@@ -233,19 +232,11 @@ class PendulumState:
             raise ParameterError(f"phi0 must be in (-pi, pi), got {self.phi0!r}")
 
 
-PendulumInitial = Union[PendulumAmplitudes, PendulumState]
-
-
-@dataclasses.dataclass(frozen=True)
-class PendulumCase:
-    params: PendulumParams
-    initial: PendulumInitial
-    name: str = "pendulum"
 
 
 #: Fig. 6 of the paper; the paper omits w, 0.7 is our choice (ERRATA item 11).
-PRESETS: dict[str, PendulumCase] = {
-    "fig6": PendulumCase(
+PRESETS: dict[str, Case] = {
+    "fig6": Case(
         PendulumParams(lam=2.5, alpha1=0.35, alpha2=0.25, w=0.7), PendulumAmplitudes(0.07, 0.27, 0.0, 0.0), "fig6"
     ),
 }

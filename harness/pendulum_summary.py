@@ -12,11 +12,11 @@ from harness.summary import (
     common_notes,
     error_blocks,
     error_rows,
-    flags_data,
     format_number,
     number,
     per_source_rows,
     provenance,
+    run_fields,
 )
 
 PENDULUM_UNITS = {
@@ -66,15 +66,8 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
         "msm_reason": (
             f"{prepared.inversion.reason}; {prepared.msm_reason}" if prepared.inversion.applicable else prepared.inversion.reason
         ),
-        "fast_mode_amplitude": number(run.mujoco.fast_mode_amplitude),
-        "mujoco_diverged_at": run.mujoco.diverged_at,
-        "flags": flags_data(run.flags),
         "notes": notes,
-        "recording": recording,
-        "periods": prepared.options.periods,
-        "t_end": prepared.t_end,
-        "samples": int(run.comparison.grid.size),
-        "wall_seconds": run.wall_seconds,
+        **run_fields(run, recording=recording),
         "provenance": provenance(
             timestep=prepared.timestep,
             mujoco_options=prepared.options.mujoco,

@@ -16,7 +16,6 @@ from collections.abc import Mapping, Sequence
 from harness import __version__
 from harness.comparison import Comparison
 from harness.mujoco_options import MujocoOptions, Timestep
-from harness.flags import Flag
 from harness.oscillator import SIGNALS, OscillatorRun
 from harness.params import Scales
 
@@ -94,8 +93,18 @@ def provenance(*, timestep: Timestep, mujoco_options: MujocoOptions, scales: Sca
     }
 
 
-def flags_data(flags: Sequence[Flag]) -> list[dict]:
-    return [{"kind": f.kind.value, "message": f.message} for f in flags]
+def run_fields(run, *, recording: str | None) -> dict:
+    """The keys every system's summary shares: MuJoCo's diagnostics, flags, the run's extent."""
+    return {
+        "fast_mode_amplitude": number(run.mujoco.fast_mode_amplitude),
+        "mujoco_diverged_at": run.mujoco.diverged_at,
+        "flags": [{"kind": f.kind.value, "message": f.message} for f in run.flags],
+        "recording": recording,
+        "periods": run.prepared.options.periods,
+        "t_end": run.prepared.t_end,
+        "samples": int(run.comparison.grid.size),
+        "wall_seconds": run.wall_seconds,
+    }
 
 
 def error_rows(data: dict, signals: Sequence[str]) -> list[tuple[str, ...]]:
@@ -187,14 +196,7 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         "junction_residual": run.junction_residual,
         "msm_applicable": prepared.inversion.applicable,
         "msm_reason": prepared.inversion.reason,
-        "fast_mode_amplitude": number(run.mujoco.fast_mode_amplitude),
-        "mujoco_diverged_at": run.mujoco.diverged_at,
-        "flags": flags_data(run.flags),
-        "recording": recording,
-        "periods": prepared.options.periods,
-        "t_end": prepared.t_end,
-        "samples": int(run.comparison.grid.size),
-        "wall_seconds": run.wall_seconds,
+        **run_fields(run, recording=recording),
         "provenance": provenance(
             timestep=prepared.timestep,
             mujoco_options=prepared.options.mujoco,
