@@ -54,9 +54,9 @@ def rerun_executable() -> Path:
             raise ViewerError("the rerun executable is missing: rerun-sdk is not installed (package rerun_cli)")
         package = Path(spec.origin).parent
         candidates = [package / "Rerun.app" / "Contents" / "MacOS" / "Rerun", package / "rerun"]
-    suffix = ".exe" if sys.platform.startswith("win") else ""
+    if sys.platform.startswith("win"):
+        candidates = [c if c.suffix == ".exe" else c.with_name(c.name + ".exe") for c in candidates]
     for candidate in candidates:
-        candidate = candidate.with_name(candidate.name + suffix) if suffix and candidate.suffix != suffix else candidate
         if candidate.is_file():
             return candidate
     raise ViewerError(f"the rerun executable is missing, looked for {', '.join(map(str, candidates))}")
@@ -232,7 +232,7 @@ def start_web_server(recording: Path, *, port: int, timeout: float = STARTUP_TIM
     check_port(port)
     for taken in (port, port + 1):
         if not port_is_free(taken):
-            what = "web viewer" if taken == port else "data (--port + 1)"
+            what = "the web viewer port" if taken == port else "the data port, --port + 1"
             raise ViewerError(f"port {taken} on {BIND_ADDRESS} ({what}) is in use; choose another --port")
     log = tempfile.TemporaryFile()
     try:
