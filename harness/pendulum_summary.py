@@ -39,8 +39,10 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
     period = {
         motion: {
             "reference": number(run.periods["reference"][motion]),
-            "msm": number(run.periods["msm"][motion]) if "msm" in run.periods else None,
-            "msm_formula": number(run.periods["msm_formula"][motion]) if "msm_formula" in run.periods else None,
+            # The MSM's own periods, 2 pi/(Gamma1 + Gamma2) and 2 pi/(Gamma5 + Gamma6) ...
+            "msm": number(run.periods["msm_formula"][motion]) if "msm_formula" in run.periods else None,
+            # ... and the same measured on its waveform, as for the other sources.
+            "msm_measured": number(run.periods["msm"][motion]) if "msm" in run.periods else None,
             "mujoco": number(run.periods["mujoco"][motion]),
         }
         for motion in ("z", "phi")
@@ -79,8 +81,8 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
     }
     rows = [
         *((f"period {motion}", *(format_number(period[motion][s]) for s in SOURCES)) for motion in ("z", "phi")),
-        ("period msm formula z, phi", "", f"{format_number(period['z']['msm_formula'])}, "
-         f"{format_number(period['phi']['msm_formula'])}", ""),
+        ("period msm measured z, phi", "", f"{format_number(period['z']['msm_measured'])}, "
+         f"{format_number(period['phi']['msm_measured'])}", ""),
         *per_source_rows(data, (("energy drift", "energy_drift"),)),
         *error_rows(data, SIGNALS),
     ]

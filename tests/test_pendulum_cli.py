@@ -62,7 +62,7 @@ def test_pendulum_summary_has_the_documented_keys(fig6_summary):
     out, summary = fig6_summary
     assert set(summary["params"]) >= {"lam", "alpha1", "alpha2", "w"}
     for motion in ("z", "phi"):
-        assert set(summary["period"][motion]) >= {"reference", "msm", "mujoco"}
+        assert set(summary["period"][motion]) >= {"reference", "msm", "msm_measured", "mujoco"}
     for source in ("msm", "mujoco"):
         assert set(summary["errors"][source]) == {"z1", "z2", "phi"}
     assert summary["recording"] == str(out / "fig6.rrd")
