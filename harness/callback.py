@@ -25,6 +25,7 @@ restores whatever was there before. Order of use::
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import ctypes
 import dataclasses
@@ -297,3 +298,47 @@ def installed_callback_count() -> int:
     """How many ``with`` blocks currently hold a harness callback (0: none installed by us)."""
     with _installation.lock:
         return _installation.count
+
+
+class _WarningHandler:
+    """MuJoCo's warning handler, process-global like mjcb_passive, held while any run steps.
+
+    MuJoCo's default handler appends to MUJOCO_LOG.TXT in the working directory: a diverging
+    run would leave a file behind. While held, warnings go to `recent_warnings` instead (the
+    runs detect divergence from MjData's warning counters, not from these messages).
+    """
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.count = 0
+        self.previous = None
+        self.messages: collections.deque[str] = collections.deque(maxlen=16)
+
+    @contextlib.contextmanager
+    def hold(self) -> Iterator[None]:
+        with self.lock:
+            if self.count == 0:
+                self.previous = mujoco.get_mju_user_warning()
+                mujoco.set_mju_user_warning(self.messages.append)
+            self.count += 1
+        try:
+            yield
+        finally:
+            with self.lock:
+                self.count -= 1
+                if self.count == 0:
+                    mujoco.set_mju_user_warning(self.previous)
+                    self.previous = None
+
+
+_warnings = _WarningHandler()
+
+
+def captured_warnings() -> contextlib.AbstractContextManager[None]:
+    """Route MuJoCo's warnings to `recent_warnings` for the ``with`` block (reference-counted)."""
+    return _warnings.hold()
+
+
+def recent_warnings() -> tuple[str, ...]:
+    """The last MuJoCo warnings seen while `captured_warnings` was held."""
+    return tuple(_warnings.messages)

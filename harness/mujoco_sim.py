@@ -215,7 +215,7 @@ def run_steps(
     bound = np.asarray(bound, dtype=float)
     badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
     done = steps
-    with installed(stiffness):
+    with installed(stiffness), callback.captured_warnings():
         data = mujoco.MjData(model)
         data.qpos[:] = qpos0
         data.qvel[:] = qvel0

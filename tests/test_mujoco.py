@@ -169,7 +169,8 @@ def test_bad_dt_is_refused(dt):
 
 @pytest.mark.parametrize("integrator", list(Integrator))
 def test_stability_limit_is_where_runs_start_to_diverge(integrator, tmp_path, monkeypatch):
-    # MuJoCo logs the divergence warning to MUJOCO_LOG.TXT in the working directory.
+    # MuJoCo's default handler would log the divergence warning to MUJOCO_LOG.TXT in the
+    # working directory; the runs capture warnings instead (callback.captured_warnings).
     monkeypatch.chdir(tmp_path)
     params, x0 = FIG2A
     limit = STABILITY_LIMIT[integrator] * run(FIG2A, t_end=0.1).h
@@ -185,6 +186,8 @@ def test_stability_limit_is_where_runs_start_to_diverge(integrator, tmp_path, mo
     assert np.all(np.isfinite(blown.samples["x"])) and blown.t_end < blown.diverged_at
     # 2% under the limit every integrator stays bounded.
     assert diverged(0.98).diverged_at is None
+    assert any("unstable" in message for message in callback.recent_warnings())
+    assert list(tmp_path.iterdir()) == [] and mujoco.get_mju_user_warning() is None
 
 
 def test_model_disables_auto_reset_and_sets_masses():
