@@ -46,8 +46,8 @@ _SCALAR_JOINTS = (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HI
 
 
 class CallbackKind(enum.Enum):
-    NATIVE = "native"
-    PYTHON = "python"
+    NATIVE = "the native passive callback"
+    PYTHON = "the Python passive callback"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -250,25 +250,29 @@ def python_passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
         d.qfrc_passive[m.jnt_dofadr[j]] -= user[1] * z + user[2] * z**3
 
 
-class _Installation:
-    """Who holds the global mjcb_passive, and how many times."""
+class _GlobalHook:
+    """One of MuJoCo's process-global hooks, held by reference count.
 
-    def __init__(self) -> None:
+    The first holder installs its target, later holders of the same kind share it, and the last
+    one out restores whatever was there before; a holder of another kind is refused while it
+    is held. The lock makes this safe across threads: no run ever sees the hook vanish.
+    """
+
+    def __init__(self, get, set_) -> None:
+        self.get, self.set = get, set_
         self.lock = threading.Lock()
         self.count = 0
-        self.kind: CallbackKind | None = None
+        self.kind = None
         self.previous = None
 
     @contextlib.contextmanager
-    def hold(self, kind: CallbackKind) -> Iterator[None]:
-        # Build outside the lock: the first numba compilation takes a second or so.
-        target = native_passive().ctypes if kind is CallbackKind.NATIVE else python_passive
+    def hold(self, target, kind: enum.Enum) -> Iterator[None]:
         with self.lock:
             if self.count and self.kind is not kind:
-                raise RuntimeError(f"the {self.kind.value} passive callback is installed; cannot install {kind.value}")
+                raise RuntimeError(f"{self.kind.value} is installed; cannot install {kind.value}")
             if self.count == 0:
-                self.previous = mujoco.get_mjcb_passive()
-                mujoco.set_mjcb_passive(target)
+                self.previous = self.get()
+                self.set(target)
                 self.kind = kind
             self.count += 1
         try:
@@ -277,68 +281,46 @@ class _Installation:
             with self.lock:
                 self.count -= 1
                 if self.count == 0:
-                    mujoco.set_mjcb_passive(self.previous)
+                    self.set(self.previous)
                     self.kind, self.previous = None, None
 
 
-_installation = _Installation()
+_passive = _GlobalHook(mujoco.get_mjcb_passive, mujoco.set_mjcb_passive)
 
 
 def native_callback() -> contextlib.AbstractContextManager[None]:
     """Hold the native harness callback installed for the ``with`` block (compile models first)."""
-    return _installation.hold(CallbackKind.NATIVE)
+    # Build before taking the lock: the first numba compilation takes a second or so.
+    return _passive.hold(native_passive().ctypes, CallbackKind.NATIVE)
 
 
 def python_callback() -> contextlib.AbstractContextManager[None]:
     """Hold the pure-Python harness callback installed for the ``with`` block (benchmark only)."""
-    return _installation.hold(CallbackKind.PYTHON)
+    return _passive.hold(python_passive, CallbackKind.PYTHON)
 
 
 def installed_callback_count() -> int:
     """How many ``with`` blocks currently hold a harness callback (0: none installed by us)."""
-    with _installation.lock:
-        return _installation.count
+    with _passive.lock:
+        return _passive.count
 
 
-class _WarningHandler:
-    """MuJoCo's warning handler, process-global like mjcb_passive, held while any run steps.
-
-    MuJoCo's default handler appends to MUJOCO_LOG.TXT in the working directory: a diverging
-    run would leave a file behind. While held, warnings go to `recent_warnings` instead (the
-    runs detect divergence from MjData's warning counters, not from these messages).
-    """
-
-    def __init__(self) -> None:
-        self.lock = threading.Lock()
-        self.count = 0
-        self.previous = None
-        self.messages: collections.deque[str] = collections.deque(maxlen=16)
-
-    @contextlib.contextmanager
-    def hold(self) -> Iterator[None]:
-        with self.lock:
-            if self.count == 0:
-                self.previous = mujoco.get_mju_user_warning()
-                mujoco.set_mju_user_warning(self.messages.append)
-            self.count += 1
-        try:
-            yield
-        finally:
-            with self.lock:
-                self.count -= 1
-                if self.count == 0:
-                    mujoco.set_mju_user_warning(self.previous)
-                    self.previous = None
+class _WarningCapture(enum.Enum):
+    CAPTURE = "the harness warning capture"
 
 
-_warnings = _WarningHandler()
+#: MuJoCo's default warning handler appends to MUJOCO_LOG.TXT in the working directory, so a
+#: diverging run would leave a file behind; while a run steps, warnings go here instead (runs
+#: detect divergence from MjData's warning counters, not from these messages).
+_messages: collections.deque[str] = collections.deque(maxlen=16)
+_warning_hook = _GlobalHook(mujoco.get_mju_user_warning, mujoco.set_mju_user_warning)
 
 
 def captured_warnings() -> contextlib.AbstractContextManager[None]:
     """Route MuJoCo's warnings to `recent_warnings` for the ``with`` block (reference-counted)."""
-    return _warnings.hold()
+    return _warning_hook.hold(_messages.append, _WarningCapture.CAPTURE)
 
 
 def recent_warnings() -> tuple[str, ...]:
     """The last MuJoCo warnings seen while `captured_warnings` was held."""
-    return tuple(_warnings.messages)
+    return tuple(_messages)
