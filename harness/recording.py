@@ -219,6 +219,10 @@ def write_recording(
         )
         # Writes the footer; without it the file is a footerless "legacy" rrd.
         rec.disconnect()
+        # mkstemp makes the file private (0600); a recording gets the mode any new file would.
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         rec.disconnect()

@@ -212,3 +212,12 @@ def test_scene_is_decimated():
 def test_throughput_is_positive():
     rate = recording.recording_throughput(N)
     assert math.isfinite(rate) and rate > 0
+
+
+def test_recording_gets_the_mode_of_a_new_file(tmp_path):
+    import os
+
+    path = _write(tmp_path / "mode.rrd")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
