@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import secrets
 import tempfile
 import time
 import warnings
@@ -196,9 +197,9 @@ def write_recording(
     _check_common_grid([*trajectories.values(), *errors.values()], signals)
     scene_source = REFERENCE if REFERENCE in trajectories else next(iter(trajectories))
 
-    fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".partial")
-    os.close(fd)
-    tmp = Path(tmp_name)
+    # Created like any new file (mode 0666 less the umask; mkstemp's would be 0600), exclusively.
+    tmp = path.parent / f".{path.name}.{secrets.token_hex(8)}.partial"
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     rec = rr.RecordingStream(APPLICATION_ID)
     try:
         # rr.log would otherwise index data by wall-clock log_time, and the viewer could open
@@ -219,10 +220,6 @@ def write_recording(
         )
         # Writes the footer; without it the file is a footerless "legacy" rrd.
         rec.disconnect()
-        # mkstemp makes the file private (0600); a recording gets the mode any new file would.
-        umask = os.umask(0)
-        os.umask(umask)
-        tmp.chmod(0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         rec.disconnect()
