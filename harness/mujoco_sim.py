@@ -23,7 +23,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from harness import callback, exact
 from harness.errors import OptionError
-from harness.mujoco_options import Integrator, MujocoOptions, SlowStart, Stiffness, choose_timestep
+from harness.mujoco_options import Integrator, MujocoOptions, SlowStart, Stiffness, Timestep, choose_timestep
 from harness.params import PhysicalOscillatorParams, require_finite
 from harness.slow_manifold import OscillatorManifold
 from harness.springs import SeriesChain
@@ -243,6 +243,34 @@ def run_steps(
     return StepRun(times[: done + 1], qpos[: done + 1], qvel[: done + 1], done, diverged_at, wall)
 
 
+def solution_of_run(
+    run: StepRun,
+    *,
+    samples: Trajectory,
+    rates: Mapping[str, np.ndarray],
+    t_end: float,
+    timestep: Timestep,
+    options: MujocoOptions,
+    fast_mode: float,
+) -> MujocoSolution:
+    """The `MujocoSolution` of a run whose samples and rates are already dimensionless."""
+    return MujocoSolution(
+        source="mujoco",
+        t_end=min(t_end, float(samples.t[-1])),
+        samples=samples,
+        rates=rates,
+        h=timestep.h,
+        omega_j_max=timestep.omega_j_max,
+        stability_limit=timestep.limit,
+        integrator=options.integrator,
+        mu=options.mu,
+        fast_mode_amplitude=float(fast_mode),
+        diverged_at=run.diverged_at,
+        steps=run.steps,
+        wall_seconds=run.wall_seconds,
+    )
+
+
 def fast_cycles_steps(done: int, omega_j: float, h: float) -> int:
     """Samples spanning the first `_FAST_CYCLES` fast cycles (at most ``done``)."""
     return min(done, math.ceil(_FAST_CYCLES * 2.0 * math.pi / (omega_j * h)))
@@ -295,7 +323,7 @@ def _simulate(
     manifold = OscillatorManifold(params, options.mu)
     turning = exact.amplitude(manifold.chain, x0=x0, v0=v0)
     timestep = choose_timestep(manifold.chain, turning, options, skip_checks=not check_stability)
-    h, omega_j, limit = timestep.h, timestep.omega_j_max, timestep.limit
+    h, omega_j = timestep.h, timestep.omega_j_max
     amplitude = turning.x
     z1, z1_rate = manifold.start(x0, v0, correct=options.slow_start is SlowStart.FIRST_ORDER)
 
@@ -305,7 +333,7 @@ def _simulate(
     qvel0 = length * omega * np.array([z1_rate, v0 - z1_rate])
     bound = np.full(2, _DIVERGENCE_FACTOR * max(amplitude, 1e-12) * length)
     run = run_steps(model, qpos0, qvel0, t_end=t_end, h=h, omega=omega, bound=bound, stiffness=options.stiffness)
-    done, diverged_at, wall = run.steps, run.diverged_at, run.wall_seconds
+    done = run.steps
 
     tau = run.times * omega
     z = run.qpos / length
@@ -320,18 +348,6 @@ def _simulate(
 
     fast = fast_cycles_steps(done, omega_j, h)
     fast_mode = max(abs(z[i, 0] - manifold.z1(x[i], v[i])) for i in range(fast + 1))
-    return MujocoSolution(
-        source="mujoco",
-        t_end=min(t_end, float(tau[-1])),
-        samples=samples,
-        rates=rates,
-        h=h,
-        omega_j_max=omega_j,
-        stability_limit=limit,
-        integrator=options.integrator,
-        mu=options.mu,
-        fast_mode_amplitude=float(fast_mode),
-        diverged_at=diverged_at,
-        steps=done,
-        wall_seconds=wall,
+    return solution_of_run(
+        run, samples=samples, rates=rates, t_end=t_end, timestep=timestep, options=options, fast_mode=fast_mode
     )

@@ -30,6 +30,12 @@ def require_finite(name: str, value: float, error: type[HarnessInputError] = Par
     return number
 
 
+def require_finite_fields(instance, names) -> None:
+    """Make each named field of a frozen dataclass a finite float, or raise naming it."""
+    for name in names:
+        object.__setattr__(instance, name, require_finite(name, getattr(instance, name)))
+
+
 def require_run_length(periods: float) -> float:
     """A run's length in periods: in (0, 10000]."""
     from harness.errors import OptionError
@@ -197,8 +203,7 @@ class AmplitudePhase:
     psi0: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "b0", require_finite("b0", self.b0))
-        object.__setattr__(self, "psi0", require_finite("psi0", self.psi0))
+        require_finite_fields(self, ("b0", "psi0"))
         if self.b0 <= 0.0:
             raise ParameterError(f"b0 must be > 0 (b0 = 0 is no motion), got {self.b0!r}")
 
@@ -211,11 +216,9 @@ class PositionVelocity:
     v0: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "z0", require_finite("z0", self.z0))
-        object.__setattr__(self, "v0", require_finite("v0", self.v0))
+        require_finite_fields(self, ("z0", "v0"))
         if self.z0 == 0.0 and self.v0 == 0.0:
             raise ParameterError("z0 and v0 must not both be 0 (that is no motion), got z0 = v0 = 0")
-
 
 
 

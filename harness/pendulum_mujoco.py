@@ -86,6 +86,7 @@ from harness.mujoco_sim import (
     configure,
     fast_cycles_steps,
     run_steps,
+    solution_of_run,
     scale_visuals,
     set_mass,
     set_spring,
@@ -209,7 +210,7 @@ def _simulate_pendulum(
     manifold = PendulumManifold(params, mu)
     turning = manifold.turning_point(state)
     timestep = choose_timestep(manifold.chain, turning, options, skip_checks=not check_stability)
-    h, omega_j, limit = timestep.h, timestep.omega_j_max, timestep.limit
+    h, omega_j = timestep.h, timestep.omega_j_max
     z1, z1_rate = manifold.start(state, correct=options.slow_start is SlowStart.FIRST_ORDER)
 
     model = build_pendulum_model(physical, options, h)
@@ -248,18 +249,6 @@ def _simulate_pendulum(
 
     fast = fast_cycles_steps(done, omega_j, h)
     fast_mode = max(abs(z[i, 0] - manifold.z1(u[i], v[i], phi[i], omega_s[i])) for i in range(fast + 1))
-    return MujocoSolution(
-        source="mujoco",
-        t_end=min(t_end, float(tau[-1])),
-        samples=samples,
-        rates=rates,
-        h=h,
-        omega_j_max=omega_j,
-        stability_limit=limit,
-        integrator=options.integrator,
-        mu=mu,
-        fast_mode_amplitude=float(fast_mode),
-        diverged_at=run.diverged_at,
-        steps=done,
-        wall_seconds=run.wall_seconds,
+    return solution_of_run(
+        run, samples=samples, rates=rates, t_end=t_end, timestep=timestep, options=options, fast_mode=fast_mode
     )

@@ -22,7 +22,15 @@ import dataclasses
 import math
 
 from harness.errors import ParameterError
-from harness.params import Case, Scales, require_finite, require_nonnegative, require_open_unit, require_positive
+from harness.params import (
+    Case,
+    Scales,
+    require_finite,
+    require_finite_fields,
+    require_nonnegative,
+    require_open_unit,
+    require_positive,
+)
 from harness.springs import CubicSpring, SeriesChain
 
 
@@ -206,8 +214,7 @@ class PendulumAmplitudes:
     psi20: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("a10", "a20", "psi10", "psi20"):
-            object.__setattr__(self, name, require_finite(name, getattr(self, name)))
+        require_finite_fields(self, ("a10", "a20", "psi10", "psi20"))
         if self.a10 < 0.0 or self.a20 < 0.0:
             raise ParameterError(f"a10 and a20 must be >= 0, got a10 = {self.a10!r}, a20 = {self.a20!r}")
         if self.a10 == 0.0 and self.a20 == 0.0:
@@ -224,8 +231,7 @@ class PendulumState:
     omega0: float
 
     def __post_init__(self) -> None:
-        for name in ("z0", "v0", "phi0", "omega0"):
-            object.__setattr__(self, name, require_finite(name, getattr(self, name)))
+        require_finite_fields(self, ("z0", "v0", "phi0", "omega0"))
         if self.z0 == self.v0 == self.phi0 == self.omega0 == 0.0:
             raise ParameterError("z0, v0, phi0, omega0 must not all be 0 (that is rest), got all 0")
         if not abs(self.phi0) < math.pi:

@@ -29,6 +29,7 @@ from scipy import integrate
 
 from harness.metrics import upward_crossings
 from harness.pendulum_params import PendulumParams, PendulumState, natural_length_unit
+from harness.reference import integrate_dop853
 from harness.springs import SeriesChain
 from harness.trajectory import Solution, Trajectory
 
@@ -152,20 +153,11 @@ def _solve(
     # (at most 2 pi, hardening springs) or swing 2 pi / w.
     longitudinal = 2.0 * math.pi * math.sqrt(chain.compliance(chain.elongations(static_force)))
     max_step = min(longitudinal, 2.0 * math.pi / w) / MIN_STEPS_PER_PERIOD
-    result = integrate.solve_ivp(
-        pendulum_rhs(chain, w, rest_radius),
-        (0.0, t_end),
-        y0,
-        method="DOP853",
-        rtol=rtol,
-        atol=rtol * scale,
-        max_step=max_step,
-        dense_output=True,
+    dense, nfev = integrate_dop853(
+        pendulum_rhs(chain, w, rest_radius), y0, t_end, rtol=rtol, atol=rtol * scale, max_step=max_step
     )
-    if not result.success:
-        raise RuntimeError(f"pendulum reference integration failed: {result.message}")
     return PendulumReferenceSolution(
-        chain=chain, w=w, rest_radius=rest_radius, t_end=t_end, nfev=result.nfev, _dense=result.sol, source=source
+        chain=chain, w=w, rest_radius=rest_radius, t_end=t_end, nfev=nfev, _dense=dense, source=source
     )
 
 

@@ -79,6 +79,16 @@ class ReferenceSolution:
         return np.max(np.abs(np.array(forces) - forces[-1]), axis=0)
 
 
+def integrate_dop853(rhs, y0, t_end: float, *, rtol: float, atol: float, max_step: float):
+    """scipy's DOP853 from tau = 0 with dense output: (dense solution, nfev); raises on failure."""
+    result = integrate.solve_ivp(
+        rhs, (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol, max_step=max_step, dense_output=True
+    )
+    if not result.success:
+        raise RuntimeError(f"reference integration failed: {result.message}")
+    return result.sol, result.nfev
+
+
 def oscillator_chain(params: OscillatorParams) -> SeriesChain:
     return SeriesChain.cubic(params.stiffnesses, params.alphas)
 
@@ -126,19 +136,7 @@ def solve_reference(
             force = float(y[0])
             return [y[1] / chain.compliance(chain.elongations(force)), -force]
 
-        result = integrate.solve_ivp(
-            rhs,
-            (0.0, t_end),
-            [force0, v0],
-            method="DOP853",
-            rtol=rtol,
-            atol=rtol * scale,
-            max_step=max_step,
-            dense_output=True,
-        )
-        if not result.success:
-            raise RuntimeError(f"reference integration failed: {result.message}")
-        dense, nfev = result.sol, result.nfev
+        dense, nfev = integrate_dop853(rhs, [force0, v0], t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
     return ReferenceSolution(
         chain=chain,
         turning=turning,

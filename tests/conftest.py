@@ -1,6 +1,7 @@
 """Shared fixtures: the paper's two oscillator cases and their reference solutions."""
 
 import pytest
+from callback_checks import assert_nothing_installed
 
 from harness import msm
 from harness.params import PRESETS
@@ -22,3 +23,12 @@ def preset_reference(preset_case):
 
     period = exact.period(chain, exact.amplitude(chain, x0=state.z0, v0=state.v0))
     return solve_reference(chain, x0=state.z0, v0=state.v0, t_end=10 * period)
+
+
+@pytest.fixture(autouse=True)
+def no_callback_left():
+    """Every test starts and must end with no passive callback: one left behind would act on
+    every later model in the process."""
+    assert_nothing_installed()
+    yield
+    assert_nothing_installed()

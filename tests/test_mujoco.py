@@ -10,6 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from callback_checks import assert_nothing_installed
+
 from harness import callback
 from harness.errors import OptionError
 from harness.mujoco_options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
@@ -21,18 +23,6 @@ FIG2B = (OscillatorParams(lam=0.1, alpha1=1.9, alpha2=1.4), 0.55)
 SIGNALS = ("z1", "z2", "x", "v")
 
 
-def assert_nothing_installed() -> None:
-    assert callback.installed_callback_count() == 0
-    assert mujoco.get_mjcb_passive() is None
-
-
-@pytest.fixture(autouse=True)
-def clean_callback():
-    # Every test starts and must end with no passive callback: one left behind would act on
-    # every later model in the process.
-    assert_nothing_installed()
-    yield
-    assert_nothing_installed()
 
 
 def run(case, *, t_end=4 * math.pi, **options):

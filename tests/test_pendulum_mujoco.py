@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from callback_checks import assert_nothing_installed
+
 from harness import callback
 from harness.errors import OptionError
 from harness.mujoco_options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
@@ -23,16 +25,6 @@ SWING = 2.0 * math.pi / FIG6.w  # linearised swing period, tau units
 SIGNALS = ("z1", "z2", "phi", "v", "omega")
 
 
-def assert_nothing_installed() -> None:
-    assert callback.installed_callback_count() == 0
-    assert mujoco.get_mjcb_passive() is None
-
-
-@pytest.fixture(autouse=True)
-def clean_callback():
-    assert_nothing_installed()
-    yield
-    assert_nothing_installed()
 
 
 def run(*, t_end=2 * SWING, params=FIG6, state=STATE, scales=Scales(), **options):
