@@ -15,7 +15,6 @@ from harness.summary import (
     format_number,
     number,
     per_source_rows,
-    provenance,
     run_fields,
 )
 
@@ -69,11 +68,9 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
             f"{prepared.inversion.reason}; {prepared.msm_reason}" if prepared.inversion.applicable else prepared.inversion.reason
         ),
         "notes": notes,
-        **run_fields(run, recording=recording),
-        "provenance": provenance(
-            timestep=prepared.timestep,
-            mujoco_options=prepared.options.mujoco,
-            scales=prepared.scaled.scales,
+        **run_fields(
+            run,
+            recording=recording,
             units=PENDULUM_UNITS,
             variant=prepared.options.variant.value,
             reference="DOP853 on (F, v, phi, omega), rtol 1e-12, junction exact",

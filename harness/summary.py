@@ -93,17 +93,26 @@ def provenance(*, timestep: Timestep, mujoco_options: MujocoOptions, scales: Sca
     }
 
 
-def run_fields(run, *, recording: str | None) -> dict:
-    """The keys every system's summary shares: MuJoCo's diagnostics, flags, the run's extent."""
+def run_fields(run, *, recording: str | None, units: dict, **provenance_extra) -> dict:
+    """The keys every system's summary shares: MuJoCo's diagnostics, flags, the run's extent
+    and its provenance (``provenance_extra`` adds the system's own entries)."""
+    prepared = run.prepared
     return {
         "fast_mode_amplitude": number(run.mujoco.fast_mode_amplitude),
         "mujoco_diverged_at": run.mujoco.diverged_at,
         "flags": [{"kind": f.kind.value, "message": f.message} for f in run.flags],
         "recording": recording,
-        "periods": run.prepared.options.periods,
-        "t_end": run.prepared.t_end,
+        "periods": prepared.options.periods,
+        "t_end": prepared.t_end,
         "samples": int(run.comparison.grid.size),
         "wall_seconds": run.wall_seconds,
+        "provenance": provenance(
+            timestep=prepared.timestep,
+            mujoco_options=prepared.options.mujoco,
+            scales=prepared.scaled.scales,
+            units=units,
+            **provenance_extra,
+        ),
     }
 
 
@@ -196,11 +205,9 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         "junction_residual": run.junction_residual,
         "msm_applicable": prepared.inversion.applicable,
         "msm_reason": prepared.inversion.reason,
-        **run_fields(run, recording=recording),
-        "provenance": provenance(
-            timestep=prepared.timestep,
-            mujoco_options=prepared.options.mujoco,
-            scales=prepared.scaled.scales,
+        **run_fields(
+            run,
+            recording=recording,
             units=OSCILLATOR_UNITS,
             msm_order=prepared.options.msm_order.value,
             reference="DOP853 on (F, v), rtol 1e-12, junction exact",
