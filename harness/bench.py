@@ -8,15 +8,20 @@ from __future__ import annotations
 
 import json
 import statistics
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
-from harness import exact, msm
-from harness.mujoco_options import MujocoOptions, Stiffness
-from harness.params import PRESETS
-from harness.reference import oscillator_chain, solve_reference
+from harness.core.trajectory import Trajectory
+from harness.solvers.msm import oscillator as msm
+from harness.solvers.mujoco.options import MujocoOptions, Stiffness
+from harness.solvers.reference.oscillator import solve_reference
+from harness.systems.oscillator import exact
+from harness.systems.oscillator.params import PRESETS
+from harness.systems.registry import OSCILLATOR
 
 ROUNDS = 5
 
@@ -38,7 +43,7 @@ def _timed(function: Callable[[], object]) -> float:
 
 def step_rates() -> dict[str, float]:
     """MuJoCo steps/s (stepping loop, Fig. 2(a), 2 periods) per source of spring force."""
-    from harness.mujoco_sim import simulate_oscillator
+    from harness.solvers.mujoco.oscillator import simulate_oscillator
 
     case = PRESETS["fig2a"]
     state = msm.initial_state(case.params, case.initial)
@@ -63,12 +68,12 @@ def reference_versus_ida() -> dict[str, float]:
     Equal accuracy: IDA runs at rtol 1e-11, where its x error (~2e-9) is already above the
     reference's at its default tolerance (~1e-14), so the ratio is a lower bound.
     """
-    from harness.ida import solve_oscillator_ida
+    from harness.solvers.reference.ida import solve_oscillator_ida
 
     case = PRESETS["fig2a"]
     state = msm.initial_state(case.params, case.initial)
-    chain = oscillator_chain(case.params)
-    t_end = 10 * exact.period(chain, exact.amplitude(chain, x0=state.z0, v0=state.v0))
+    chain = case.params.chain
+    t_end = 10 * exact.period(chain, exact.turning_point(chain, x0=state.z0, v0=state.v0))
     t = np.linspace(0.0, t_end, 2001)
     truth = solve_reference(chain, x0=state.z0, v0=state.v0, t_end=t_end, rtol=1e-13).evaluate(t)["x"]
 
@@ -88,9 +93,54 @@ def reference_versus_ida() -> dict[str, float]:
     }
 
 
-def measure() -> dict[str, float]:
-    from harness.recording import recording_throughput
+def recording_throughput(samples: int) -> float:
+    """Time samples per second when writing a full recording of three sources.
 
+    A time sample is one tau with every source's z1, z2, x and each error (15 scalars), plus
+    the scene frames (decimated to at most `harness.outputs.scenes.MAX_SCENE_FRAMES`).
+
+    Parameters
+    ----------
+    samples : int
+        Length of the synthetic time grid.
+
+    Returns
+    -------
+    float
+        ``samples`` divided by the wall time of `write_recording` (time.perf_counter).
+    """
+    from harness.outputs.recording import REFERENCE, write_recording
+    from harness.outputs.scenes import OscillatorScene
+
+    signals = OSCILLATOR.signals
+    t = np.linspace(0.0, 20.0 * np.pi, samples)
+    sum_ = np.sin(t) + np.cos(t)
+    trajectories = {
+        source: Trajectory(source, t, {"z1": a * np.sin(t), "z2": a * np.cos(t), "x": a * sum_})
+        for source, a in ((REFERENCE, 0.1), ("msm", 0.1 + 1e-6), ("mujoco", 0.1 - 1e-6))
+    }
+    reference = trajectories[REFERENCE]
+    errors = {
+        source: Trajectory(source, t, {s: trajectory[s] - reference[s] for s in signals})
+        for source, trajectory in trajectories.items()
+        if source != REFERENCE
+    }
+    with tempfile.TemporaryDirectory() as directory:
+        start = time.perf_counter()
+        write_recording(
+            Path(directory) / "throughput.rrd",
+            title="throughput",
+            trajectories=trajectories,
+            errors=errors,
+            scene=OscillatorScene(rest_lengths=(0.5, 0.5)),
+            summary_markdown="# throughput",
+            signals=signals,
+        )
+        elapsed = time.perf_counter() - start
+    return samples / elapsed
+
+
+def measure() -> dict[str, float]:
     rates = step_rates()
     native = rates[Stiffness.NATIVE_POLYNOMIAL.value]
     solvers = reference_versus_ida()

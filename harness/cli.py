@@ -1,15 +1,18 @@
-"""The ``harness`` command: parse, call, print, map user errors to one line and exit 2."""
+"""The ``harness`` command: parse, call `harness.runs.api`, print, map user errors to one line and exit 2."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
-from harness.errors import HarnessInputError, OptionError
-from harness.mujoco_options import Integrator, MujocoOptions
-from harness.systems import SYSTEMS, write_outputs
+from harness.core.errors import HarnessInputError, OptionError
+from harness.solvers.msm.oscillator import MsmOrder
+from harness.solvers.msm.pendulum import Variant
+from harness.solvers.mujoco.options import Integrator
+from harness.systems.registry import OSCILLATOR, PENDULUM
 
 EXIT_INPUT_ERROR = 2
 
@@ -22,15 +25,59 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_INPUT_ERROR)
 
 
+def _add_set(parser: argparse.ArgumentParser, help_: str) -> None:
+    parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE", help=help_)
+
+
+def _oscillator_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", choices=sorted(OSCILLATOR.schema.presets), help="paper case (default fig2b)")
+    _add_set(
+        parser,
+        "lam, alpha1, alpha2, l1_fraction, b0, psi0, z0, v0; or physical m, k1, k2, Lambda1, "
+        "Lambda2, L10, L20, Z0, V0 (SI)",
+    )
+    parser.add_argument("--msm-order", dest="msm_order", choices=[o.value for o in MsmOrder], default=MsmOrder.SECOND.value)
+
+
+def _pendulum_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PENDULUM.schema.presets),
+        help="paper case (default fig6, with w = 0.7: the paper does not state w)",
+    )
+    _add_set(
+        parser,
+        "lam, alpha1, alpha2, w, l1_fraction, a10, a20, psi10, psi20, z0, v0, phi0, omega0 "
+        "(unit L_s); or physical m, k1, k2, Lambda1, Lambda2, L10, L20, g (SI)",
+    )
+    parser.add_argument(
+        "--variant",
+        choices=[v.value for v in Variant],
+        default=Variant.PRINTED.value,
+        help="(41)-(43) as printed, or corrected (ERRATA items 8-9)",
+    )
+
+
+#: Each system's own ``harness run`` options: (help, add the arguments, their names).
+SYSTEM_ARGUMENTS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], tuple[str, ...]]] = {
+    OSCILLATOR.name: ("1-DoF oscillator, paper Section 2", _oscillator_arguments, ("msm_order",)),
+    PENDULUM.name: (
+        "spring pendulum, paper Section 3; --periods counts swing periods 2 pi/w",
+        _pendulum_arguments,
+        ("variant",),
+    ),
+}
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="harness", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = commands.add_parser("run", help="solve a system three ways, compare, record")
     systems = run.add_subparsers(dest="system", required=True, parser_class=_Parser)
-    for system in SYSTEMS.values():
-        parser_ = systems.add_parser(system.name, help=system.help, description=system.help)
-        system.add_arguments(parser_)
+    for name, (help_, add_arguments, _) in SYSTEM_ARGUMENTS.items():
+        parser_ = systems.add_parser(name, help=help_, description=help_)
+        add_arguments(parser_)
         parser_.add_argument("--mu", type=float, default=1e-4, help="junction mass / body mass (default 1e-4)")
         parser_.add_argument("--periods", type=float, default=10.0, help="run length in periods (default 10)")
         parser_.add_argument("--integrator", choices=[i.value for i in Integrator], default=Integrator.RK4.value)
@@ -66,15 +113,26 @@ def _check_output_directory(out: Path) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from harness.summary import text_table, to_json
+    from harness.outputs.registry import write_outputs
+    from harness.outputs.summaries.common import text_table, to_json
+    from harness.runs.api import execute, prepare
 
-    system = SYSTEMS[args.system]
-    prepared = system.prepare(args, MujocoOptions(mu=args.mu, integrator=Integrator(args.integrator), dt=args.dt))
+    choices = {name: getattr(args, name) for name in SYSTEM_ARGUMENTS[args.system][2]}
+    target = args.preset or args.system
+    prepared = prepare(
+        target,
+        overrides=args.assignments,
+        periods=args.periods,
+        mu=args.mu,
+        integrator=args.integrator,
+        dt=args.dt,
+        **choices,
+    )
     _check_output_directory(args.out)
-    run = system.execute(prepared)
+    run = execute(prepared)
     args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / f"{system.run_name(prepared)}.rrd"
-    summary = write_outputs(system, run, path)
+    name = prepared.scaled.case.name
+    summary = write_outputs(run, args.out / f"{name}.rrd", title=name)
     if args.json:
         print(text_table(summary), file=sys.stderr)
         print(to_json(summary))
@@ -84,7 +142,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from harness.viewer import view
+    from harness.outputs.viewer import view
 
     return view(args.recording, web=args.web, port=args.port)
 

@@ -2,7 +2,7 @@
 
 import mujoco
 
-from harness import callback
+from harness.solvers.mujoco import callback
 
 
 def assert_nothing_installed() -> None:

@@ -3,9 +3,9 @@
 import pytest
 from callback_checks import assert_nothing_installed
 
-from harness import msm
-from harness.params import PRESETS
-from harness.reference import oscillator_chain, solve_reference
+from harness.solvers.msm import oscillator as msm
+from harness.systems.oscillator.params import PRESETS
+from harness.solvers.reference.oscillator import solve_reference
 
 
 @pytest.fixture(scope="session", params=["fig2a", "fig2b"])
@@ -18,10 +18,10 @@ def preset_reference(preset_case):
     """10 exact periods of the reference from the preset's (31)-(32) initial state."""
     params = preset_case.params
     state = msm.initial_state(params, preset_case.initial)
-    chain = oscillator_chain(params)
-    from harness import exact
+    chain = params.chain
+    from harness.systems.oscillator import exact
 
-    period = exact.period(chain, exact.amplitude(chain, x0=state.z0, v0=state.v0))
+    period = exact.period(chain, exact.turning_point(chain, x0=state.z0, v0=state.v0))
     return solve_reference(chain, x0=state.z0, v0=state.v0, t_end=10 * period)
 
 

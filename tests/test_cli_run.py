@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from harness import callback
+from harness.solvers.mujoco import callback
 from harness.cli import main
-from harness.recording import read_recording, series_path
+from harness.outputs.recording import read_recording, series_path
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The compiled DOP853 (harness.dop853) against scipy's solve_ivp(method="DOP853")."""
+"""The compiled DOP853 (harness.solvers.reference.dop853) against scipy's solve_ivp(method="DOP853")."""
 
 import math
 
@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from harness import dop853, exact
-from harness.reference import MIN_STEPS_PER_PERIOD, ReferenceSolution
-from harness.springs import SeriesChain
+from harness.solvers.reference import dop853
+from harness.systems.oscillator import exact
+from harness.solvers.reference.oscillator import MIN_STEPS_PER_PERIOD, ReferenceSolution
+from harness.core.springs import SeriesChain
 
 RTOL = 1e-12
 
@@ -25,7 +26,7 @@ def _chain(lam, alphas):
 
 
 def _scipy_rhs(chain):
-    """The plain-Python right-hand side of harness.reference.solve_reference."""
+    """The plain-Python right-hand side of harness.solvers.reference.oscillator.solve_reference."""
 
     def rhs(_t, y):
         force = float(y[0])
@@ -73,7 +74,7 @@ def _assert_same(ref, fast, t_end):
 def test_matches_scipy_dop853_with_step_cap(name):
     lam, alphas, x0 = CASES[name]
     chain = _chain(lam, alphas)
-    turning = exact.amplitude(chain, x0=x0, v0=0.0)
+    turning = exact.turning_point(chain, x0=x0, v0=0.0)
     period = exact.period(chain, turning)
     t_end = 3 * period
     ref, fast = _both(
@@ -118,7 +119,7 @@ def test_linear_force_is_the_cosine():
 def test_replaces_scipy_dense_output_in_reference_solution():
     lam, alphas, x0 = CASES["lam8"]
     chain = _chain(lam, alphas)
-    turning = exact.amplitude(chain, x0=x0, v0=0.0)
+    turning = exact.turning_point(chain, x0=x0, v0=0.0)
     period = exact.period(chain, turning)
     fast = dop853.solve_chain(
         chain, (chain.force_at(x0), 0.0), 2 * period, rtol=RTOL, atol=RTOL * turning.force,

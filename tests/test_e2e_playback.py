@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import snapshot
-from harness.snapshot import BrowserUnavailable, SnapshotError, capture, check_playback, read_png
+from harness.outputs import snapshot
+from harness.outputs.snapshot import BrowserUnavailable, SnapshotError, capture, check_playback, read_png
 
 DATA = Path(__file__).parent / "data"
 ARTIFACTS = Path(__file__).parent / "artifacts"
@@ -85,7 +85,7 @@ def test_regenerate_fixtures(browser, tmp_path, monkeypatch):
     """Rewrite tests/data/playback-*.png from a good and two deliberately broken recordings."""
     import rerun.blueprint as rrb
 
-    from harness import recording
+    from harness.outputs import recording
 
     good = _run_fig2b(tmp_path / "good")
     original = recording.build_blueprint

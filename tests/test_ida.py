@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.ida import consistent_initial_state, solve_oscillator_ida
-from harness.params import OscillatorParams
-from harness.springs import SeriesChain
+from harness.solvers.reference.ida import consistent_initial_state, solve_oscillator_ida
+from harness.systems.oscillator.params import OscillatorParams
+from harness.core.springs import SeriesChain
 
 # Ten periods of the linear oscillator (period 2 pi in tau); the hardening cases are a little
 # faster, so this is slightly more than ten of their periods.

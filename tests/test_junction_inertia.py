@@ -1,6 +1,6 @@
 """The MuJoCo error is the modelling error of a junction of mass mu, not numerical error.
 
-Derivation (harness.exact): on the slow manifold the junction moves by z1(x), so a junction of
+Derivation (harness.systems.oscillator.exact): on the slow manifold the junction moves by z1(x), so a junction of
 mass mu adds the kinetic energy mu (s xdot)^2 / 2, s = dz1/dx. The slow motion then has the
 effective mass 1 + mu s(x)^2 and the period T_mu = T (1 + mu <s^2>/2 + O(mu^2)), <.> the time
 average over a period. Its x error after n periods is that of a motion slowed by T_mu / T.
@@ -9,14 +9,12 @@ average over a period. Its x error after n periods is that of a motion slowed by
 import numpy as np
 import pytest
 
-from harness import exact
-from harness.mujoco_options import MujocoOptions
-from harness.oscillator import RunOptions, execute, prepare
-from harness.scenario import build_case
+from harness.systems.oscillator import exact
+from harness.runs.api import run
 
 
 def _run(preset: str, mu: float, periods: float = 8.0):
-    return execute(prepare(build_case(preset, {}), RunOptions(periods=periods, mujoco=MujocoOptions(mu=mu))))
+    return run(preset, periods=periods, mu=mu)
 
 
 @pytest.mark.parametrize("preset", ["fig2a", "fig2b"])
@@ -24,7 +22,7 @@ def test_mujoco_x_error_matches_the_junction_inertia_prediction(preset):
     run = _run(preset, 1e-4)
     measured = run.comparison.metrics["mujoco"].errors["x"]
     # Acceptance: within 20 %. Measured here: agreement to ~1e-4 relative at both presets.
-    assert measured == pytest.approx(run.mujoco_predicted_x_error, rel=0.2)
+    assert measured == pytest.approx(run.details.mujoco_predicted_x_error, rel=0.2)
     if preset == "fig2a":
         # The figure quoted in the issue: ~1.8e-3 of max|x| over 8 periods.
         assert measured / run.prepared.turning.x == pytest.approx(1.8e-3, rel=0.1)
@@ -53,5 +51,5 @@ def test_mujoco_period_matches_the_adiabatic_period():
     measured = run.comparison.metrics["mujoco"].period
     # T_mu is exact to first order; the O(mu^2) ~ 1e-6 remainder and RK4's phase error
     # (h^4 / 120 per unit time ~ 1e-9) bound the difference.
-    assert measured == pytest.approx(run.mujoco_predicted_period, rel=1e-5)
-    assert abs(measured - run.prepared.exact_period) > 10 * abs(measured - run.mujoco_predicted_period)
+    assert measured == pytest.approx(run.details.mujoco_predicted_period, rel=1e-5)
+    assert abs(measured - run.prepared.exact_period) > 10 * abs(measured - run.details.mujoco_predicted_period)

@@ -9,9 +9,10 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from harness import exact, msm
-from harness.params import PRESETS, AmplitudePhase, OscillatorParams, PositionVelocity
-from harness.reference import oscillator_chain
+from harness.systems.oscillator import exact
+from harness.solvers.msm import oscillator as msm
+from harness.systems.oscillator.params import PRESETS, AmplitudePhase, OscillatorParams, PositionVelocity
+
 
 lam, a1, a2, b0, psi0, tau = sp.symbols("lambda alpha1 alpha2 b0 psi0 tau", real=True)
 GAMMA = 1 + 3 * b0**2 * (a2 + a1 * lam**3) / (8 * (1 + lam))
@@ -89,12 +90,12 @@ def test_first_order_truncation_keeps_gamma_and_drops_the_cubic_terms():
 def test_period_error_of_eq33_scales_as_b0_to_the_fourth():
     # (33) is exact to O(b0^2); the first neglected term is O(b0^4) (ERRATA item 3).
     params = OscillatorParams(lam=1.0, alpha1=0.8, alpha2=1.4)
-    chain = oscillator_chain(params)
+    chain = params.chain
     amplitudes = np.array([0.01, 0.015, 0.02, 0.03, 0.04])
     errors = []
     for b in amplitudes:
         state = msm.initial_state(params, AmplitudePhase(b, 0.0))
-        period = exact.period(chain, exact.amplitude(chain, x0=state.z0, v0=state.v0))
+        period = exact.period(chain, exact.turning_point(chain, x0=state.z0, v0=state.v0))
         errors.append(abs(msm.msm_period(params, b) - period))
     slope = np.polyfit(np.log(amplitudes), np.log(errors), 1)[0]
     # b0 in [0.01, 0.04]: the b0^6 term bends the log-log line by ~(b0 / O(1))^2 < 1e-2.

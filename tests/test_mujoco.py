@@ -12,11 +12,11 @@ import pytest
 
 from callback_checks import assert_nothing_installed
 
-from harness import callback
-from harness.errors import OptionError
-from harness.mujoco_options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
-from harness.mujoco_sim import _simulate, build_model, simulate_oscillator
-from harness.params import OscillatorParams, Scales
+from harness.solvers.mujoco import callback
+from harness.core.errors import OptionError
+from harness.solvers.mujoco.options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
+from harness.solvers.mujoco.oscillator import build_model, simulate_oscillator
+from harness.systems.oscillator.params import OscillatorParams, Scales
 
 FIG2A = (OscillatorParams(lam=8.0, alpha1=0.8, alpha2=1.4), 0.9)
 FIG2B = (OscillatorParams(lam=0.1, alpha1=1.9, alpha2=1.4), 0.55)
@@ -167,7 +167,7 @@ def test_stability_limit_is_where_runs_start_to_diverge(integrator, tmp_path, mo
 
     def diverged(factor: float):
         options = MujocoOptions(integrator=integrator, dt=factor * limit)
-        return _simulate(params.to_physical(), x0=x0, v0=0.0, t_end=2.0, options=options, check_stability=False)
+        return simulate_oscillator(params.to_physical(), x0=x0, v0=0.0, t_end=2.0, options=options, skip_checks=True)
 
     # 10% over the limit the fast mode grows by > 1.3x per step near the turning point,
     # where the run starts (measured blow-up at tau ~ 0.34 for RK4, 0.16 for Euler).

@@ -7,12 +7,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from harness import exact
-from harness.mujoco_options import MujocoOptions
-from harness.mujoco_sim import simulate_oscillator
-from harness.params import OscillatorParams, PhysicalOscillatorParams, Scales
-from harness.reference import oscillator_chain, solve_reference
-from harness.scenario import build_case
+from harness.systems.oscillator import exact
+from harness.solvers.mujoco.options import MujocoOptions
+from harness.solvers.mujoco.oscillator import simulate_oscillator
+from harness.systems.oscillator.params import OscillatorParams, PhysicalOscillatorParams, Scales
+from harness.solvers.reference.oscillator import solve_reference
+from harness.core.schema import build_case
+from harness.systems.oscillator.params import SCHEMA
 
 positive = st.floats(1e-3, 1e3)
 
@@ -36,8 +37,8 @@ def test_time_scale_is_sqrt_of_series_stiffness_over_mass():
     params, scales = physical.to_dimensionless(), physical.scales
     assert scales.omega == pytest.approx(math.sqrt(3.0 * 7.0 / 10.0 / 2.5), rel=1e-15)
     x0, v0 = 0.3, 0.2
-    chain = oscillator_chain(params)
-    period = exact.period(chain, exact.amplitude(chain, x0=x0, v0=v0))
+    chain = params.chain
+    period = exact.period(chain, exact.turning_point(chain, x0=x0, v0=v0))
     reference = solve_reference(chain, x0=x0, v0=v0, t_end=2 * period)
     mujoco = simulate_oscillator(physical, x0=x0, v0=v0, t_end=2 * period, options=MujocoOptions(mu=1e-4))
     t = mujoco.samples.t
@@ -46,15 +47,15 @@ def test_time_scale_is_sqrt_of_series_stiffness_over_mass():
 
 
 def test_physical_set_edits_the_physical_form_of_the_preset():
-    scaled = build_case("fig2a", {"k1": 2.0})
-    base = build_case("fig2a", {}).physical
+    scaled = build_case("fig2a", {"k1": 2.0}, SCHEMA)
+    base = build_case("fig2a", {}, SCHEMA).physical
     assert scaled.physical.k1 == pytest.approx(2.0, rel=1e-15)
     assert scaled.physical.k2 == pytest.approx(base.k2, rel=1e-15)
     assert scaled.case.params.lam == pytest.approx(base.k2 / 2.0, rel=1e-15)
 
 
 def test_physical_initial_state_is_scaled_by_length_and_omega():
-    scaled = build_case("fig2b", {"Z0": 0.5, "V0": 0.25})
+    scaled = build_case("fig2b", {"Z0": 0.5, "V0": 0.25}, SCHEMA)
     omega = Scales().omega
     assert scaled.case.initial.z0 == 0.5 and scaled.case.initial.v0 == 0.25 / omega
     assert OscillatorParams(1.0, 0.0, 0.0).stiffnesses == (2.0, 2.0)

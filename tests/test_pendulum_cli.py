@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from harness import callback
+from harness.solvers.mujoco import callback
 from harness.cli import main
-from harness.recording import read_recording, series_path
+from harness.outputs.recording import read_recording, series_path
 
 BAD_INPUTS = [
     (["--set", "w=0"], "w", "(0, "),

@@ -10,10 +10,10 @@ import sympy as sp
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from harness import pendulum_msm as pm
-from harness.continuation import jacobian
-from harness.pendulum_params import PRESETS, PendulumAmplitudes, PendulumParams, swing_frequency_bound
-from harness.pendulum_reference import solve_pendulum_reference
+from harness.solvers.msm import pendulum as pm
+from harness.solvers.msm.continuation import jacobian
+from harness.systems.pendulum.params import PRESETS, PendulumAmplitudes, PendulumParams, swing_frequency_bound
+from harness.solvers.reference.pendulum import solve_pendulum_reference
 
 lam, al1, al2, w, z1r, z2r = sp.symbols("lambda alpha1 alpha2 w z1r z2r", real=True)
 a10, a20, psi10, psi20, tau = sp.symbols("a10 a20 psi10 psi20 tau", real=True)
@@ -181,7 +181,7 @@ def test_inversion_round_trip(variant, amplitudes):
     inversion = pm.invert_initial_state(params, state, variant)
     assert inversion.applicable, inversion.reason
     got = inversion.amplitudes
-    # Newton stops at steps of 1e-15 relative (harness.continuation); 1e-9 leaves room for the
+    # Newton stops at steps of 1e-15 relative (harness.solvers.msm.continuation); 1e-9 leaves room for the
     # finite-difference Jacobian's conditioning.
     assert (got.a10, got.a20) == pytest.approx((amplitudes.a10, amplitudes.a20), abs=1e-9)
     for phase, expected in ((got.psi10, amplitudes.psi10), (got.psi20, amplitudes.psi20)):

@@ -11,12 +11,13 @@ from scipy import integrate
 
 from callback_checks import assert_nothing_installed
 
-from harness import callback
-from harness.errors import OptionError
-from harness.mujoco_options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
-from harness.params import Scales
-from harness.pendulum_mujoco import PendulumManifold, _simulate_pendulum, build_pendulum_model, simulate_pendulum
-from harness.pendulum_params import PendulumParams, PendulumState
+from harness.solvers.mujoco import callback
+from harness.core.errors import OptionError
+from harness.solvers.mujoco.options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
+from harness.systems.oscillator.params import Scales
+from harness.solvers.mujoco.pendulum import build_pendulum_model, simulate_pendulum
+from harness.systems.pendulum.equations import turning_point
+from harness.systems.pendulum.params import PendulumParams, PendulumState
 
 FIG6 = PendulumParams(lam=2.5, alpha1=0.35, alpha2=0.25, w=0.7)
 STATE = PendulumState(z0=0.2, v0=0.0, phi0=0.27, omega0=0.0)
@@ -37,10 +38,10 @@ def max_difference(a, b, names=SIGNALS) -> float:
 
 
 def massless_reference(params: PendulumParams, state: PendulumState, t_end: float):
-    """``evaluate(t)`` of the massless pendulum: harness.pendulum_reference if present, else a
+    """``evaluate(t)`` of the massless pendulum: harness.solvers.reference.pendulum if present, else a
     DOP853 integration of the equations in the chain force F written here."""
     try:
-        from harness.pendulum_reference import solve_pendulum_reference
+        from harness.solvers.reference.pendulum import solve_pendulum_reference
     except ImportError:
         pass
     else:
@@ -206,8 +207,7 @@ def test_run_is_independent_of_physical_units():
 
 def test_turning_point_bounds_the_chain_force():
     solution = run(t_end=2 * SWING)
-    manifold = PendulumManifold(FIG6, solution.mu)
-    turning = manifold.turning_point(STATE)
+    turning = turning_point(FIG6, STATE, mu=solution.mu)
     z2r = FIG6.static_elongations[1]
     c2, spring2 = FIG6.chain.stiffnesses[1], FIG6.chain.springs[1]
     force = c2 * spring2.force(z2r + solution.samples["z2"])
@@ -223,7 +223,7 @@ def test_dt_over_the_limit_diverges_and_is_detected(tmp_path, monkeypatch):
 
     def attempt(factor):
         options = MujocoOptions(dt=factor * limit)
-        return _simulate_pendulum(FIG6.to_physical(), state=STATE, t_end=5.0, options=options, check_stability=False)
+        return simulate_pendulum(FIG6.to_physical(), state=STATE, t_end=5.0, options=options, skip_checks=True)
 
     # The oscillator's RK4 limit holds here too (the junction mode is the same): 10% over it the
     # run blows up (measured at tau = 0.55), 2% under it stays bounded.

@@ -7,20 +7,21 @@ import pytest
 import sympy as sp
 from scipy import integrate, optimize
 
-from harness.metrics import measured_period
-from harness.pendulum_params import (
+from harness.compare.metrics import measured_period
+from harness.systems.pendulum.params import (
     PRESETS,
     PendulumParams,
     PendulumState,
     PhysicalPendulumParams,
     natural_length_unit,
 )
-from harness.pendulum_reference import (
+from harness.compare.metrics import longitudinal_and_swing_periods
+from harness.solvers.reference.pendulum import (
+    solve_chain_pendulum,
     solve_paper_length_unit_reading,
     solve_pendulum_reference,
-    swing_and_longitudinal_periods,
 )
-from harness.springs import CubicSpring, SeriesChain
+from harness.core.springs import CubicSpring, SeriesChain
 
 FIG6 = PRESETS["fig6"].params
 FIG6_STATE = PendulumState(z0=0.2, v0=0.0, phi0=0.27, omega0=0.0)
@@ -252,7 +253,7 @@ def test_paper_length_unit_reading_swings_faster_by_sqrt_of_one_plus_s_L(w):
     state, t_end = PendulumState(0.0, 0.0, 0.01, 0.0), _swing_periods(params, 5)
     reference = solve_pendulum_reference(params, state, t_end=t_end)
     paper = solve_paper_length_unit_reading(params, state, t_end=t_end)
-    ratio = swing_and_longitudinal_periods(reference)[1] / swing_and_longitudinal_periods(paper)[1]
+    ratio = longitudinal_and_swing_periods(reference)["phi"] / longitudinal_and_swing_periods(paper)["phi"]
     factor = math.sqrt(1.0 + sum(unit.static_elongations))
     # Both are linear pendulums of length L_s and L up to O(amplitude^2) = 1e-4 shifts; measured
     # |ratio / factor - 1| = 1.4e-6, 1.8e-5, 1.0e-4.
@@ -266,14 +267,12 @@ def test_same_numbers_read_in_the_natural_unit_swing_slower_by_sqrt_of_one_plus_
     # give the radius 1 + z1r + z2r + z1 + z2 instead of 1 + z1 + z2, so the swing is slower by
     # sqrt(1 + s). With the Fig. 6 springs s = 0.090, 0.476, 0.908 at w = 0.3, 0.7, 1.0: 4.4 %,
     # 21.5 % and 38.1 % longer, the 4-38 % of the claim.
-    from harness.pendulum_reference import _solve
-
     params = PendulumParams(lam=FIG6.lam, alpha1=FIG6.alpha1, alpha2=FIG6.alpha2, w=w)
     s = sum(params.static_elongations)
     state, t_end = PendulumState(0.0, 0.0, 0.01, 0.0), _swing_periods(params, 5)
     ls_reading = solve_pendulum_reference(params, state, t_end=t_end)
-    l_reading = _solve(params.chain, w, 1.0 + s, state, t_end * math.sqrt(1.0 + s), 1e-12, "L reading")
-    ratio = swing_and_longitudinal_periods(l_reading)[1] / swing_and_longitudinal_periods(ls_reading)[1]
+    l_reading = solve_chain_pendulum(params.chain, w, 1.0 + s, state, t_end=t_end * math.sqrt(1.0 + s), source="L reading")
+    ratio = longitudinal_and_swing_periods(l_reading)["phi"] / longitudinal_and_swing_periods(ls_reading)["phi"]
     # Linear pendulums of lengths 1 + s and 1 up to O(amplitude^2) = 1e-4 shifts.
     assert ratio == pytest.approx(math.sqrt(1.0 + s), rel=5e-4)
     assert 1.04 < ratio < 1.39
@@ -295,13 +294,13 @@ def _deviations(states, index, limit):
     deviations = []
     for state in states:
         solution = solve_pendulum_reference(LINEAR, state, t_end=_swing_periods(LINEAR, 10))
-        deviations.append(2.0 * math.pi / swing_and_longitudinal_periods(solution)[index] - limit)
+        deviations.append(2.0 * math.pi / longitudinal_and_swing_periods(solution)[index] - limit)
     return np.array(deviations)
 
 
 def test_swing_frequency_tends_to_w_quadratically_in_amplitude():
     amplitudes = (0.04, 0.02, 0.01)
-    deviations = _deviations([PendulumState(0.0, 0.0, a, 0.0) for a in amplitudes], 1, LINEAR.w)
+    deviations = _deviations([PendulumState(0.0, 0.0, a, 0.0) for a in amplitudes], "phi", LINEAR.w)
     # Halving the amplitude quarters the deviation (measured ratios 3.994, 3.998: the O(a^4)
     # term); deviation / a^2 was measured 0.118.
     np.testing.assert_allclose(deviations[:-1] / deviations[1:], 4.0, rtol=0.01)
@@ -313,7 +312,7 @@ def test_longitudinal_frequency_tends_to_one_quadratically_in_swing_amplitude():
     # 2 w ripple of z (~phi0^2) proportional to the shift, so its bias on the crossings scales
     # with phi0^2 too; with z0 = phi0 it would scale as phi0 / (periods) and mask the phi0^2.
     amplitudes = (0.04, 0.02, 0.01)
-    deviations = _deviations([PendulumState(0.05, 0.0, a, 0.0) for a in amplitudes], 0, 1.0)
+    deviations = _deviations([PendulumState(0.05, 0.0, a, 0.0) for a in amplitudes], "z", 1.0)
     # Measured ratios 4.097, 4.024 (O(a^4) term); deviation / a^2 was measured -0.32.
     np.testing.assert_allclose(deviations[:-1] / deviations[1:], 4.0, rtol=0.04)
     assert abs(deviations[-1]) < 5e-5

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from harness import recording
-from harness.errors import RecordingError
-from harness.trajectory import Trajectory
+from harness.outputs import recording, scenes
+from harness.outputs.scenes import OscillatorScene
+from harness.core.errors import RecordingError
+from harness.core.trajectory import Trajectory
 
 N = 2000
 SIGNALS = ("z1", "z2", "x")
@@ -45,8 +46,9 @@ def _write(path: Path, trajectories: dict[str, Trajectory] | None = None) -> Pat
         title="test",
         trajectories=trajectories,
         errors=_errors(trajectories),
-        scene=recording.OscillatorScene(rest_lengths=(0.4, 0.6)),
+        scene=OscillatorScene(rest_lengths=(0.4, 0.6)),
         summary_markdown="# Summary\n\n| a | b |\n|---|---|\n| 1 | 2 |\n",
+        signals=SIGNALS,
     )
 
 
@@ -195,7 +197,7 @@ def test_sources_off_the_common_grid_are_rejected(tmp_path):
 def test_spring_with_negative_length_still_draws():
     x0 = np.array([0.0, 0.5])
     x1 = np.array([0.3, 0.2])  # second spring is compressed past zero length
-    strips = recording._zigzag(recording._on_x_axis(x0), recording._on_x_axis(x1), coils=4, amplitude=0.01)
+    strips = scenes.zigzag(scenes.on_x_axis(x0), scenes.on_x_axis(x1), coils=4, amplitude=0.01)
     assert strips.shape[0] == 2 and strips.shape[2] == 3
     assert np.allclose(strips[:, 0, 0], x0) and np.allclose(strips[:, -1, 0], x1)
     assert np.all(np.isfinite(strips))
@@ -203,15 +205,10 @@ def test_spring_with_negative_length_still_draws():
 
 
 def test_scene_is_decimated():
-    frames = recording._decimate(10 * recording.MAX_SCENE_FRAMES, recording.MAX_SCENE_FRAMES)
-    assert len(frames) == recording.MAX_SCENE_FRAMES
-    assert frames[0] == 0 and frames[-1] == 10 * recording.MAX_SCENE_FRAMES - 1
-    assert np.array_equal(recording._decimate(5, recording.MAX_SCENE_FRAMES), np.arange(5))
-
-
-def test_throughput_is_positive():
-    rate = recording.recording_throughput(N)
-    assert math.isfinite(rate) and rate > 0
+    frames = scenes.decimate(10 * scenes.MAX_SCENE_FRAMES, scenes.MAX_SCENE_FRAMES)
+    assert len(frames) == scenes.MAX_SCENE_FRAMES
+    assert frames[0] == 0 and frames[-1] == 10 * scenes.MAX_SCENE_FRAMES - 1
+    assert np.array_equal(scenes.decimate(5, scenes.MAX_SCENE_FRAMES), np.arange(5))
 
 
 def test_recording_gets_the_mode_of_a_new_file(tmp_path):

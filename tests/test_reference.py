@@ -6,18 +6,18 @@ import math
 import numpy as np
 import pytest
 
-from harness import exact
-from harness.ida import solve_oscillator_ida
-from harness.metrics import measured_period
-from harness.params import OscillatorParams
-from harness.reference import oscillator_chain, solve_reference
+from harness.systems.oscillator import exact
+from harness.solvers.reference.ida import solve_oscillator_ida
+from harness.compare.metrics import measured_period
+from harness.systems.oscillator.params import OscillatorParams
+from harness.solvers.reference.oscillator import solve_reference
 
 GRID = list(itertools.product((0.0, 0.8, 1.9), (0.0, 1.4), (0.1, 1.0, 8.0), (0.05, 0.3)))
 
 
 def _reference(params, x0, v0=0.0, periods=10):
-    chain = oscillator_chain(params)
-    period = exact.period(chain, exact.amplitude(chain, x0=x0, v0=v0))
+    chain = params.chain
+    period = exact.period(chain, exact.turning_point(chain, x0=x0, v0=v0))
     return solve_reference(chain, x0=x0, v0=v0, t_end=periods * period)
 
 
@@ -69,10 +69,10 @@ def test_quadrature_period_tends_to_two_pi_with_the_lindstedt_correction():
     # Small amplitude: x'' + x + beta x^3 ~ 0 with beta = (alpha2 + alpha1 lam^3)/(1+lam)^3,
     # so T = 2 pi (1 - 3 beta A^2 / 8 + O(A^4)).
     lam, alpha1, alpha2 = 1.0, 0.8, 1.4
-    chain = oscillator_chain(OscillatorParams(lam, alpha1, alpha2))
+    chain = OscillatorParams(lam, alpha1, alpha2).chain
     beta = (alpha2 + alpha1 * lam**3) / (1 + lam) ** 3
     for amplitude in (1e-2, 2e-2):
-        turning = exact.amplitude(chain, x0=amplitude, v0=0.0)
+        turning = exact.turning_point(chain, x0=amplitude, v0=0.0)
         lindstedt = 2 * math.pi * (1 - 3 * beta * amplitude**2 / 8)
         # The neglected term is O(A^4) ~ 2 pi beta^2 A^4: 1e-8 at A = 0.02.
         assert abs(exact.period(chain, turning) - lindstedt) <= 2 * math.pi * beta**2 * amplitude**4 * 2

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import viewer
+from harness.outputs import viewer
 from harness.cli import main
-from harness.errors import OptionError, ViewerError
+from harness.core.errors import OptionError, ViewerError
 
 pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
 
@@ -29,8 +29,9 @@ LISTEN = "0A"
 
 @pytest.fixture(scope="module")
 def small_recording(tmp_path_factory) -> Path:
-    from harness import recording
-    from harness.trajectory import Trajectory
+    from harness.outputs import recording
+    from harness.outputs.scenes import OscillatorScene
+    from harness.core.trajectory import Trajectory
 
     t = np.linspace(0.0, 10.0, 200)
     trajectories = {
@@ -47,8 +48,9 @@ def small_recording(tmp_path_factory) -> Path:
         title="small",
         trajectories=trajectories,
         errors=errors,
-        scene=recording.OscillatorScene(rest_lengths=(0.5, 0.5)),
+        scene=OscillatorScene(rest_lengths=(0.5, 0.5)),
         summary_markdown="# small",
+        signals=("z1", "z2", "x"),
     )
 
 

@@ -1,0 +1,84 @@
+"""Measurements on solutions: periods from zero crossings, amplitudes, drifts, errors.
+
+Every measurement works on a `harness.core.trajectory.Solution`, i.e. on its dense form, never on
+linear interpolation of samples (that was measured here at only ~5e-8 in the period).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import integrate, optimize
+
+from harness.core.trajectory import Solution, Trajectory
+
+#: Bracketing grid density for crossings; each bracket is then refined by Brent's method.
+SCAN_POINTS_PER_UNIT_TIME = 32
+#: Density of the grid on which a run mean is taken (trapezoid rule); the motions have periods
+#: of order 2 pi, so this resolves every harmonic that matters to the crossing level.
+MEAN_POINTS_PER_UNIT_TIME = 64
+
+
+def upward_crossings(solution: Solution, signal: str, *, level: float = 0.0, t_start: float = 0.0) -> np.ndarray:
+    """Times in [t_start, t_end] at which ``signal`` crosses ``level`` upwards.
+
+    Sign changes are bracketed on a grid of `SCAN_POINTS_PER_UNIT_TIME` points per unit of
+    tau (the motion has periods of order 2 pi) and located to machine precision by Brent's
+    method on the solution's dense form.
+    """
+    t_end = solution.t_end
+    grid = np.linspace(t_start, t_end, max(3, int(np.ceil((t_end - t_start) * SCAN_POINTS_PER_UNIT_TIME)) + 1))
+    values = solution.evaluate(grid)[signal] - level
+    indices = np.flatnonzero((values[:-1] < 0.0) & (values[1:] >= 0.0))
+
+    def shifted(t: float) -> float:
+        return float(solution.evaluate(np.array([t]))[signal][0] - level)
+
+    return np.array(
+        [optimize.brentq(shifted, grid[i], grid[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps) for i in indices]
+    )
+
+
+def measured_period(solution: Solution, signal: str = "x", *, level: float = 0.0) -> float:
+    """Mean interval between upward crossings of ``level``; NaN if fewer than two."""
+    crossings = upward_crossings(solution, signal, level=level)
+    if crossings.size < 2:
+        return float("nan")
+    return float((crossings[-1] - crossings[0]) / (crossings.size - 1))
+
+
+def run_mean(solution: Solution, signal: str) -> float:
+    """The mean of ``signal`` over [0, t_end] (trapezoid rule on the dense form)."""
+    grid = np.linspace(0.0, solution.t_end, int(math.ceil(solution.t_end * MEAN_POINTS_PER_UNIT_TIME)) + 1)
+    return float(integrate.trapezoid(solution.evaluate(grid)[signal], grid) / solution.t_end)
+
+
+def longitudinal_and_swing_periods(solution: Solution) -> dict[str, float]:
+    """{"z": T_z, "phi": T_phi} of a pendulum solution (signals z = z1 + z2 and phi); NaN where
+    a signal crosses its level fewer than twice.
+
+    z has an offset and a 2 Omega_phi ripple, so T_z is measured at the run mean of z. It is a
+    coarse measure where the ripple is large: at Fig. 6 the single intervals scatter by +-10 %
+    and T_z over 10, 10.5 and 40 swings was 6.169, 6.208 and 6.176. T_phi is steady (8.85295
+    over 10 and 10.5 swings).
+    """
+    return {
+        "z": measured_period(solution, "z", level=run_mean(solution, "z")),
+        "phi": measured_period(solution, "phi"),
+    }
+
+
+def max_abs_difference(a: Trajectory, b: Trajectory, signals, *, t_max: float | None = None) -> dict[str, float]:
+    """max |a - b| per signal on their common grid, optionally only for t <= t_max."""
+    if a.t.shape != b.t.shape or not np.array_equal(a.t, b.t):
+        raise ValueError("trajectories must share one time grid")
+    mask = np.ones(a.t.shape, bool) if t_max is None else a.t <= t_max
+    return {name: float(np.max(np.abs(a[name][mask] - b[name][mask]))) for name in signals}
+
+
+def difference(a: Trajectory, b: Trajectory, signals) -> Trajectory:
+    """a - b per signal on the common grid, named after ``a``'s source."""
+    if not np.array_equal(a.t, b.t):
+        raise ValueError("trajectories must share one time grid")
+    return Trajectory(a.source, a.t, {name: a[name] - b[name] for name in signals})

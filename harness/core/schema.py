@@ -1,0 +1,119 @@
+"""Building a case from a preset and NAME=VALUE overrides, by one `CaseSchema` per system.
+
+The same rules serve the CLI's ``--set`` and, later, scenario files (oscillator names shown):
+
+- dimensionless names: lam, alpha1, alpha2, l1_fraction;
+- physical names (SI): m, k1, k2, Lambda1, Lambda2, L10, L20; they edit the physical form of
+  the preset (with m = L = k_e = 1 for a dimensionless preset), which is then converted back;
+- initial state, one group only: (b0, psi0), or (z0, v0), or physical (Z0 [m], V0 [m/s]);
+  names of the group left out keep the preset's value if its state is of that kind.
+
+Mixing dimensionless and physical parameter names, or two initial-state groups, is refused:
+there would be no single meaning for the result.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+
+from harness.core.errors import ParameterError
+from harness.core.case import Case, Scales, ScaledCase
+from harness.core.validation import require_finite
+
+@dataclasses.dataclass(frozen=True)
+class InitialGroup:
+    """One way of giving the initial state.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The ``--set`` names of the group.
+    kind : type
+        The initial-state dataclass it builds.
+    defaults : mapping
+        Values of names not given (when the preset's state is of another kind).
+    to_fields : callable or None
+        (values, scales) -> the fields of ``kind``, for groups in physical units.
+    """
+
+    names: tuple[str, ...]
+    kind: type
+    defaults: Mapping[str, float]
+    to_fields: Callable[[Mapping[str, float], Scales], dict] | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class CaseSchema:
+    """What ``--set`` may say about one system's case."""
+
+    system: str
+    presets: Mapping[str, Case]
+    default_preset: str
+    dimensionless_names: tuple[str, ...]
+    physical_names: tuple[str, ...]
+    initial_groups: Mapping[str, InitialGroup]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        groups = sum((g.names for g in self.initial_groups.values()), ())
+        return self.dimensionless_names + self.physical_names + groups
+
+
+def parse_assignments(assignments: list[str], schema: CaseSchema) -> dict[str, float]:
+    """``["lam=8", ...]`` -> ``{"lam": 8.0}``, refusing unknown names, repeats and non-numbers."""
+    values: dict[str, float] = {}
+    for item in assignments:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ParameterError(f"--set must be NAME=VALUE, got {item!r}")
+        if name not in schema.names:
+            raise ParameterError(f"--set name must be one of {', '.join(schema.names)}, got {name!r}")
+        if name in values:
+            raise ParameterError(f"--set {name} must be given once, got it twice")
+        values[name] = require_finite(name, text.strip())
+    return values
+
+
+def build_case(preset: str | None, overrides: Mapping[str, float], schema: CaseSchema) -> ScaledCase:
+    """The preset's case (default ``schema.default_preset``) with ``overrides`` applied; validated."""
+    if preset is not None and preset not in schema.presets:
+        raise ParameterError(f"--preset must be one of {', '.join(schema.presets)}, got {preset!r}")
+    base = schema.presets[preset or schema.default_preset]
+    dimensionless = [n for n in schema.dimensionless_names if n in overrides]
+    physical = [n for n in schema.physical_names if n in overrides]
+    if dimensionless and physical:
+        raise ParameterError(
+            f"--set must use dimensionless ({', '.join(dimensionless)}) or physical "
+            f"({', '.join(physical)}) parameter names, not both"
+        )
+    if physical:
+        edited = dataclasses.replace(base.params.to_physical(), **{n: overrides[n] for n in physical})
+        params, scales = edited.to_dimensionless(), edited.scales
+    else:
+        params = dataclasses.replace(base.params, **{n: overrides[n] for n in dimensionless})
+        scales = Scales()
+    initial = _initial_state(schema, base.initial, overrides, scales)
+    # The outputs are named after the preset asked for, else after the system.
+    name = preset or schema.system
+    return ScaledCase(dataclasses.replace(base, params=params, initial=initial, name=name), scales)
+
+
+def _initial_state(schema: CaseSchema, base, overrides: Mapping[str, float], scales: Scales):
+    given = [key for key, group in schema.initial_groups.items() if any(n in overrides for n in group.names)]
+    if len(given) > 1:
+        raise ParameterError(
+            "initial state must be one group of "
+            + " or ".join(f"({', '.join(g.names)})" for g in schema.initial_groups.values())
+            + f", got names from {' and '.join(given)}"
+        )
+    if not given:
+        return base
+    group = schema.initial_groups[given[0]]
+    values = {n: overrides.get(n, group.defaults[n]) for n in group.names}
+    if group.to_fields is not None:
+        return group.kind(**group.to_fields(values, scales))
+    if isinstance(base, group.kind):
+        values = {n: overrides.get(n, getattr(base, n)) for n in group.names}
+    return group.kind(**values)

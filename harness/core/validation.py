@@ -1,0 +1,53 @@
+"""Validators of user input: each returns the value as a float or raises naming the field and its range."""
+
+from __future__ import annotations
+
+import math
+
+from harness.core.errors import HarnessInputError, OptionError, ParameterError
+
+
+def require_finite(name: str, value: float, error: type[HarnessInputError] = ParameterError) -> float:
+    """Return ``value`` as a float, or raise ``error`` if it is not a finite real number."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise error(f"{name} must be a finite real number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise error(f"{name} must be a finite real number, got {value!r}")
+    return number
+
+
+def require_finite_fields(instance, names) -> None:
+    """Make each named field of a frozen dataclass a finite float, or raise naming it."""
+    for name in names:
+        object.__setattr__(instance, name, require_finite(name, getattr(instance, name)))
+
+
+def require_run_length(periods: float) -> float:
+    """A run's length in periods: in (0, 10000]."""
+    number = require_finite("periods", periods, OptionError)
+    if not 0.0 < number <= 1e4:
+        raise OptionError(f"periods must be in (0, 10000], got {periods!r}")
+    return number
+
+
+def require_positive(name: str, value: float) -> float:
+    number = require_finite(name, value)
+    if number <= 0.0:
+        raise ParameterError(f"{name} must be > 0, got {value!r}")
+    return number
+
+
+def require_nonnegative(name: str, value: float) -> float:
+    number = require_finite(name, value)
+    if number < 0.0:
+        raise ParameterError(f"{name} must be >= 0 (hard springs, paper Section 2), got {value!r}")
+    return number
+
+
+def require_open_unit(name: str, value: float) -> float:
+    number = require_finite(name, value)
+    if not 0.0 < number < 1.0:
+        raise ParameterError(f"{name} must be in (0, 1), got {value!r}")
+    return number

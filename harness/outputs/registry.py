@@ -1,0 +1,85 @@
+"""What each system's outputs are: its summary and its 3D scene, keyed by the system's name.
+
+The summary and scene modules are imported when used: rerun costs about half a second.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from harness.outputs.summaries.common import Summary
+from harness.runs.base import Run
+
+
+@dataclasses.dataclass(frozen=True)
+class SystemOutputs:
+    """How one system's run is summarised and drawn.
+
+    Attributes
+    ----------
+    summarize : callable
+        (run, recording path or None) -> `Summary`.
+    scene : callable
+        Run -> the scene dataclass of `harness.outputs.scenes`.
+    """
+
+    summarize: Callable[[Run, str | None], Summary]
+    scene: Callable[[Run], Any]
+
+
+def _oscillator_summary(run: Run, recording: str | None) -> Summary:
+    from harness.outputs.summaries.oscillator import oscillator_summary
+
+    return oscillator_summary(run, recording=recording)
+
+
+def _oscillator_scene(run: Run):
+    from harness.outputs.scenes import OscillatorScene
+
+    return OscillatorScene(rest_lengths=run.prepared.scaled.case.params.rest_lengths)
+
+
+def _pendulum_summary(run: Run, recording: str | None) -> Summary:
+    from harness.outputs.summaries.pendulum import pendulum_summary
+
+    return pendulum_summary(run, recording=recording)
+
+
+def _pendulum_scene(run: Run):
+    from harness.outputs.scenes import PendulumScene
+
+    params = run.prepared.scaled.case.params
+    return PendulumScene(rest_lengths=params.rest_lengths, static_elongations=params.static_elongations)
+
+
+OUTPUTS: Mapping[str, SystemOutputs] = {
+    "oscillator": SystemOutputs(summarize=_oscillator_summary, scene=_oscillator_scene),
+    "pendulum": SystemOutputs(summarize=_pendulum_summary, scene=_pendulum_scene),
+}
+
+
+def summarize(run: Run, *, recording: str | None = None) -> Summary:
+    """The run's `Summary`, by its system's summariser."""
+    return OUTPUTS[run.system].summarize(run, recording)
+
+
+def write_outputs(run: Run, path: Path, *, title: str) -> Summary:
+    """Write the run's recording to ``path``; return its `Summary` (which names the file)."""
+    from harness.outputs.recording import write_recording
+    from harness.outputs.summaries.common import markdown
+    from harness.systems.registry import SYSTEMS
+
+    summary = summarize(run, recording=str(path))
+    write_recording(
+        path,
+        title=title,
+        trajectories=run.comparison.trajectories,
+        errors=run.comparison.errors,
+        scene=OUTPUTS[run.system].scene(run),
+        summary_markdown=markdown(summary),
+        signals=SYSTEMS[run.system].signals,
+    )
+    return summary

@@ -1,0 +1,182 @@
+"""Run summaries: the JSON-ready data, the table rows and notes, and their renderings.
+
+Each system builds a `Summary` from its `Run` (`harness.outputs.summaries.oscillator`,
+`.pendulum`); `text_table`, `markdown` and `to_json` render any of them. The columns are the
+run's sources: the standard three, then any other source the run has. Every number is
+dimensionless unless its key says otherwise (``_si`` suffix, ``wall_seconds``); the units are
+in ``provenance.units``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import platform
+from collections.abc import Mapping, Sequence
+
+from typing import Any, Union
+
+from harness.compare.comparison import Comparison
+from harness.core.case import Scales
+from harness.core.version import __version__
+from harness.runs.base import Run
+from harness.solvers.mujoco.options import MujocoOptions, Timestep
+
+#: The sources every system's summary has a column (and JSON keys) for, present or not.
+STANDARD_SOURCES = ("reference", "msm", "mujoco")
+
+JsonValue = Union[None, bool, int, float, str, list["JsonValue"], dict[str, "JsonValue"]]
+
+
+@dataclasses.dataclass(frozen=True)
+class Summary:
+    """What a run reports.
+
+    Attributes
+    ----------
+    data : dict
+        The JSON summary (keys documented in the README).
+    sources : tuple of str
+        The table's columns after the quantity: `STANDARD_SOURCES`, then the run's others.
+    rows : list of tuple of str
+        Table rows: the quantity, then one cell per source.
+    notes : list of str
+        Lines under the table: applicability, MuJoCo settings, flags.
+    title : str
+        One line naming the case.
+    """
+
+    data: dict[str, JsonValue]
+    sources: tuple[str, ...]
+    rows: list[tuple[str, ...]]
+    notes: list[str]
+    title: str
+
+
+def summary_sources(run: Run) -> tuple[str, ...]:
+    """`STANDARD_SOURCES`, then every other source of ``run`` in its order."""
+    return STANDARD_SOURCES + tuple(s for s in run.sources if s not in STANDARD_SOURCES)
+
+
+def number(value):
+    """JSON has no NaN or inf: map them to None."""
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def format_number(value) -> str:
+    return "n/a" if value is None else f"{value:.6g}"
+
+
+def per_signal(errors: Mapping[str, float] | None, signals: Sequence[str]) -> dict[str, float | None]:
+    return {name: number(errors[name]) if errors else None for name in signals}
+
+
+def error_blocks(comparison: Comparison, signals: Sequence[str], sources: Sequence[str]) -> tuple[dict, dict]:
+    """(errors over the run, errors over the first period) per compared source and signal."""
+    metrics = comparison.metrics
+    run, first = {}, {}
+    for source in sources[1:]:
+        present = source in metrics
+        run[source] = per_signal(metrics[source].errors if present else None, signals)
+        first[source] = per_signal(metrics[source].first_period_errors if present else None, signals)
+    return run, first
+
+
+def provenance(*, timestep: Timestep, mujoco_options: MujocoOptions, scales: Scales, units: dict, **extra) -> dict:
+    import mujoco
+    import numpy
+    import scipy
+
+    return {
+        "harness": __version__,
+        "mujoco": mujoco.__version__,
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "python": platform.python_version(),
+        "integrator": timestep.integrator.value,
+        "h": timestep.h,
+        "h_si": timestep.h / scales.omega,
+        "h_limit": timestep.limit,
+        "omega_j_max": timestep.omega_j_max,
+        "mu": mujoco_options.mu,
+        "units": units,
+        **extra,
+    }
+
+
+def run_fields(run: Run, *, recording: str | None, units: dict, **provenance_extra) -> dict:
+    """The keys every system's summary shares: MuJoCo's diagnostics, flags, the run's extent
+    and its provenance (``provenance_extra`` adds the system's own entries)."""
+    prepared = run.prepared
+    return {
+        "fast_mode_amplitude": number(run.mujoco.fast_mode_amplitude),
+        "mujoco_diverged_at": run.mujoco.diverged_at,
+        "flags": [{"kind": f.kind.value, "message": f.message} for f in run.flags],
+        "recording": recording,
+        "periods": prepared.options.periods,
+        "t_end": prepared.t_end,
+        "samples": int(run.comparison.grid.size),
+        "wall_seconds": run.wall_seconds,
+        "provenance": provenance(
+            timestep=prepared.timestep,
+            mujoco_options=prepared.options.mujoco,
+            scales=prepared.scaled.scales,
+            units=units,
+            **provenance_extra,
+        ),
+    }
+
+
+def error_rows(data: dict, signals: Sequence[str], sources: Sequence[str]) -> list[tuple[str, ...]]:
+    rows = []
+    for key, window in (("errors", "run"), ("first_period_errors", "1st period")):
+        for name in signals:
+            rows.append(
+                (f"max |{name} - ref| ({window})", "0", *(format_number(data[key][s][name]) for s in sources[1:]))
+            )
+    return rows
+
+
+def per_source_rows(data: dict, keys: Sequence[tuple[str, str]], sources: Sequence[str]) -> list[tuple[str, ...]]:
+    return [(label, *(format_number(data[key].get(s)) for s in sources)) for label, key in keys]
+
+
+def single_source_row(label: str, sources: Sequence[str], source: str, value: str) -> tuple[str, ...]:
+    """A row with ``value`` under ``source`` and empty cells elsewhere."""
+    return (label, *(value if s == source else "" for s in sources))
+
+
+def common_notes(data: dict) -> list[str]:
+    provenance_ = data["provenance"]
+    notes = [
+        f"MSM: {'applicable' if data['msm_applicable'] else 'NOT applicable'} ({data['msm_reason']})",
+        f"MuJoCo: {provenance_['integrator']}, h = {provenance_['h']:.4g}, mu = {provenance_['mu']:g}, "
+        f"fast-mode amplitude {format_number(data['fast_mode_amplitude'])}",
+    ]
+    notes += [f"FLAG {flag['kind']}: {flag['message']}" for flag in data["flags"]]
+    if data["recording"]:
+        notes.append(f"recording: {data['recording']}")
+    return notes
+
+
+def to_json(summary: Summary) -> str:
+    return json.dumps(summary.data, indent=2, allow_nan=False)
+
+
+def text_table(summary: Summary) -> str:
+    rows = [("quantity", *summary.sources), *summary.rows]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = [summary.title]
+    lines += ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in rows]
+    return "\n".join(lines + summary.notes)
+
+
+def markdown(summary: Summary) -> str:
+    header = ("quantity", *summary.sources)
+    lines = [f"# {summary.data['name']}", "", summary.title, "", f"| {' | '.join(header)} |", "|" + "---|" * len(header)]
+    lines += [f"| {' | '.join(row)} |" for row in summary.rows]
+    return "\n".join(lines + [""] + [f"- {note}" for note in summary.notes])

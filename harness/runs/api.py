@@ -1,0 +1,96 @@
+"""The Python API: ``harness.run("fig2a", overrides={"lam": 4})`` returns the `Run`.
+
+The CLI calls the same functions (`prepare`, then `execute`), so a notebook gets exactly what
+``harness run`` computes.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Iterable, Mapping
+
+from harness.core.errors import OptionError
+from harness.core.schema import build_case, parse_assignments
+from harness.runs.base import Prepared, Run
+from harness.runs.registry import RUNNERS, Runner, runner_of
+from harness.solvers.mujoco.options import Integrator, MujocoOptions
+
+
+def resolve(target: str) -> tuple[Runner, str | None]:
+    """(runner, preset) of a system name (its default preset) or a preset name."""
+    if target in RUNNERS:
+        return RUNNERS[target], None
+    for runner in RUNNERS.values():
+        if target in runner.system.schema.presets:
+            return runner, target
+    presets = [name for runner in RUNNERS.values() for name in runner.system.schema.presets]
+    raise OptionError(f"system or preset must be one of {', '.join([*RUNNERS, *presets])}, got {target!r}")
+
+
+def _choice(name: str, kind: type[enum.Enum], value: object) -> enum.Enum:
+    if isinstance(value, kind):
+        return value
+    try:
+        return kind(value)
+    except ValueError:
+        allowed = ", ".join(member.value for member in kind)
+        raise OptionError(f"{name} must be one of {allowed}, got {value!r}") from None
+
+
+def prepare(
+    target: str,
+    *,
+    overrides: Mapping[str, float] | Iterable[str] = (),
+    periods: float = 10.0,
+    mu: float = 1e-4,
+    integrator: Integrator | str = Integrator.RK4,
+    dt: float | None = None,
+    **choices: object,
+) -> Prepared:
+    """Validate a case and its options without importing MuJoCo.
+
+    Parameters
+    ----------
+    target : str
+        A system ("oscillator", "pendulum": its default preset, outputs named after it) or a
+        preset ("fig2a", "fig2b", "fig6").
+    overrides : mapping or iterable of "NAME=VALUE"
+        Parameter and initial-state overrides, with the names and rules of ``--set``.
+    periods, mu, integrator, dt
+        Run length (the system's periods), junction mass over body mass, MuJoCo integrator
+        and timestep (tau units; None for the default rule).
+    **choices
+        The system's own options: ``msm_order`` ("second", "first") for the oscillator,
+        ``variant`` ("printed", "corrected") for the pendulum.
+
+    Raises
+    ------
+    harness.core.errors.HarnessInputError
+        Any input out of range, with the field and the allowed range in the message.
+    """
+    runner, preset = resolve(target)
+    unknown = sorted(set(choices) - set(runner.choices))
+    if unknown:
+        raise OptionError(
+            f"options of {runner.system.name} must be among {', '.join(runner.choices) or 'none'}, got {', '.join(unknown)}"
+        )
+    schema = runner.system.schema
+    if isinstance(overrides, Mapping):
+        values = parse_assignments([f"{name}={value}" for name, value in overrides.items()], schema)
+    else:
+        values = parse_assignments(list(overrides), schema)
+    mujoco = MujocoOptions(mu=mu, integrator=_choice("integrator", Integrator, integrator), dt=dt)
+    options = runner.make_options(
+        periods, mujoco, **{name: _choice(name, runner.choices[name], value) for name, value in choices.items()}
+    )
+    return runner.prepare(build_case(preset, values, schema), options)
+
+
+def execute(prepared: Prepared) -> Run:
+    """Solve every source of a prepared case and compare them (imports MuJoCo)."""
+    return runner_of(prepared).execute(prepared)
+
+
+def run(target: str, **options: object) -> Run:
+    """`prepare` then `execute`: the Python form of ``harness run`` (same arguments as `prepare`)."""
+    return execute(prepare(target, **options))  # type: ignore[arg-type]

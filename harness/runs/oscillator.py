@@ -1,0 +1,210 @@
+"""One oscillator run: the three sources solved from one case and compared (`harness.runs.base`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time
+
+import numpy as np
+
+from harness.compare.comparison import compare
+from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_length_flags
+from harness.compare.metrics import max_abs_difference
+from harness.core.case import ScaledCase
+from harness.core.springs import SeriesChain, TurningPoint
+from harness.core.trajectory import Solution
+from harness.core.validation import require_run_length
+from harness.runs.base import Run
+from harness.solvers.msm import oscillator as msm
+from harness.solvers.mujoco.options import MujocoOptions, Timestep, choose_timestep
+from harness.solvers.reference.oscillator import ReferenceSolution, solve_reference
+from harness.systems.oscillator import exact
+from harness.systems.oscillator.params import AmplitudePhase, OscillatorParams, PositionVelocity
+from harness.systems.registry import OSCILLATOR
+
+SIGNALS = OSCILLATOR.signals
+
+#: What we call a poor MSM, judged on measurement, not on the size of its small parameter:
+#: a period error over 1 % (a phase drift of 0.06 rad per period) or a waveform-only error over
+#: 5 % of the amplitude. Measured (`harness run oscillator --preset ...`): Fig. 2(a) has a
+#: period error of 8.5 %, Fig. 2(b) 0.73 % with waveform error 0.3 %.
+MSM_POOR_PERIOD_ERROR = 0.01
+MSM_POOR_WAVEFORM_ERROR = 0.05
+
+
+@dataclasses.dataclass(frozen=True)
+class OscillatorOptions:
+    """How to run an oscillator case.
+
+    Attributes
+    ----------
+    periods : float
+        Length of the run in exact (quadrature) periods, in (0, 10000].
+    msm_order : msm.MsmOrder
+        Second order (29)-(30) as printed, or the first-order truncation.
+    mujoco : MujocoOptions
+        Junction mass, integrator and timestep of the MuJoCo run.
+    """
+
+    periods: float = 10.0
+    msm_order: msm.MsmOrder = msm.MsmOrder.SECOND
+    mujoco: MujocoOptions = MujocoOptions()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "periods", require_run_length(self.periods))
+
+
+@dataclasses.dataclass(frozen=True)
+class PreparedOscillator:
+    """A validated case: initial state in both forms, the exact motion and the timestep."""
+
+    scaled: ScaledCase[OscillatorParams, AmplitudePhase | PositionVelocity]
+    options: OscillatorOptions
+    chain: SeriesChain
+    state: PositionVelocity
+    inversion: msm.Inversion
+    turning: TurningPoint
+    exact_period: float
+    timestep: Timestep
+
+    @property
+    def t_end(self) -> float:
+        return self.options.periods * self.exact_period
+
+
+@dataclasses.dataclass(frozen=True)
+class OscillatorDetails:
+    """The oscillator's own figures of a run.
+
+    Attributes
+    ----------
+    waveform_errors : dict or None
+        max |source - reference| of the MSM with its phase advanced at the exact frequency.
+    msm_period_eq33 : float or None
+        T of eq. (33).
+    mujoco_predicted_period, mujoco_predicted_x_error : float
+        What a junction of mass mu should cause, to first order (`exact.junction_inertia_time_scale`).
+    junction_residual : float
+        The reference's largest violation of the balance (6) on the grid.
+    """
+
+    waveform_errors: dict[str, float] | None
+    msm_period_eq33: float | None
+    mujoco_predicted_period: float
+    mujoco_predicted_x_error: float
+    junction_residual: float
+
+
+OscillatorRun = Run[PreparedOscillator, OscillatorDetails]
+
+
+def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillator:
+    """Validate a case and its options; raises `harness.core.errors.HarnessInputError` subclasses."""
+    params = scaled.case.params
+    chain = params.chain
+    initial = scaled.case.initial
+    if isinstance(initial, AmplitudePhase):
+        state = msm.initial_state(params, initial)
+        inversion = msm.Inversion(initial, "given as (b0, psi0)")
+    else:
+        state = initial
+        inversion = msm.invert_initial_state(params, state)
+    turning = exact.turning_point(chain, x0=state.z0, v0=state.v0)
+    timestep = choose_timestep(chain, turning, options.mujoco)
+    return PreparedOscillator(
+        scaled=scaled,
+        options=options,
+        chain=chain,
+        state=state,
+        inversion=inversion,
+        turning=turning,
+        exact_period=exact.period(chain, turning),
+        timestep=timestep,
+    )
+
+
+def _flags(prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform_errors) -> tuple[Flag, ...]:
+    # The motion is symmetric: each spring's least elongation is minus its amplitude.
+    flags = negative_length_flags(
+        prepared.scaled.case.params.rest_lengths, [-z for z in prepared.turning.elongations], unit="L"
+    )
+    if not prepared.inversion.applicable:
+        flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}"))
+    else:
+        period_error = abs(msm_solution.period - prepared.exact_period) / prepared.exact_period
+        waveform_error = waveform_errors["x"] / prepared.turning.x
+        if period_error > MSM_POOR_PERIOD_ERROR or waveform_error > MSM_POOR_WAVEFORM_ERROR:
+            epsilon = msm.small_parameter(prepared.scaled.case.params, prepared.inversion.amplitude.b0)
+            flags.append(
+                Flag(
+                    FlagKind.MSM_POOR,
+                    f"MSM is poor here: period error {period_error:.2%}, waveform-only x error "
+                    f"{waveform_error:.2%} of the amplitude; its small parameter max alpha_i A_i^2 = "
+                    f"{epsilon:.3g} is not small (eq. (10))",
+                )
+            )
+    return tuple(flags + divergence_flags(mujoco_solution.diverged_at))
+
+
+def predicted_junction_inertia_error(reference: ReferenceSolution, grid: np.ndarray, time_scale: float) -> float:
+    """max |x_ref(t) - x_ref(t / time_scale)|: the x error of a motion slowed by ``time_scale``."""
+    slowed = np.clip(grid / time_scale, 0.0, reference.t_end)
+    return float(np.max(np.abs(reference.evaluate(grid)["x"] - reference.evaluate(slowed)["x"])))
+
+
+def execute(prepared: PreparedOscillator) -> OscillatorRun:
+    """Run the reference, the MSM and MuJoCo on a prepared case and compare them."""
+    from harness.solvers.mujoco.oscillator import simulate_oscillator
+
+    started = time.perf_counter()
+    options, state = prepared.options, prepared.state
+    params = prepared.scaled.case.params
+    reference = solve_reference(prepared.chain, x0=state.z0, v0=state.v0, t_end=prepared.t_end)
+    mujoco_solution = simulate_oscillator(
+        prepared.scaled.physical,
+        x0=state.z0,
+        v0=state.v0,
+        t_end=prepared.t_end,
+        options=options.mujoco,
+        turning=prepared.turning,
+        timestep=prepared.timestep,
+    )
+    sources: list[Solution] = [mujoco_solution]
+    msm_solution = waveform = None
+    if prepared.inversion.applicable:
+        msm_solution = msm.MsmSolution.of(
+            params, prepared.inversion.amplitude, t_end=prepared.t_end, order=options.msm_order
+        )
+        waveform = msm_solution.with_frequency(2.0 * math.pi / prepared.exact_period, source="msm_waveform")
+        sources = [msm_solution, mujoco_solution]
+    grid = mujoco_solution.samples.t
+    comparison = compare(
+        reference,
+        sources,
+        grid=grid,
+        first_period=prepared.exact_period,
+        signals=SIGNALS,
+        energy=functools.partial(OSCILLATOR.massless_energy, params),
+    )
+    waveform_errors = None
+    if waveform is not None:
+        waveform_errors = max_abs_difference(waveform.evaluate(grid), comparison.trajectories["reference"], SIGNALS)
+    time_scale = exact.junction_inertia_time_scale(prepared.chain, prepared.turning, mu=options.mujoco.mu)
+    details = OscillatorDetails(
+        waveform_errors=waveform_errors,
+        msm_period_eq33=msm.msm_period(params, prepared.inversion.amplitude.b0) if msm_solution else None,
+        mujoco_predicted_period=prepared.exact_period * time_scale,
+        mujoco_predicted_x_error=predicted_junction_inertia_error(reference, grid, time_scale),
+        junction_residual=float(np.max(reference.junction_residual(grid))),
+    )
+    return Run(
+        system=OSCILLATOR.name,
+        prepared=prepared,
+        solutions={solution.source: solution for solution in (reference, *sources)},
+        comparison=comparison,
+        flags=_flags(prepared, mujoco_solution, msm_solution, waveform_errors),
+        details=details,
+        wall_seconds=time.perf_counter() - started,
+    )

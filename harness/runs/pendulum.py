@@ -1,0 +1,197 @@
+"""One spring-pendulum run: reference, MSM (41)-(43) and MuJoCo from one case, compared.
+
+As for the oscillator (`harness.runs.base`), `prepare` refuses bad input without importing
+MuJoCo and `execute` runs the solvers. A run lasts N periods of the linear swing, 2 pi / w. The MSM variant chosen
+also fixes the initial state: the two variants map the same amplitudes to different states at
+tau = 0, so the reference and MuJoCo start from the chosen variant's own state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time
+
+import numpy as np
+
+from harness.compare.comparison import compare
+from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_length_flags
+from harness.compare.metrics import longitudinal_and_swing_periods
+from harness.core.case import ScaledCase
+from harness.core.errors import ParameterError
+from harness.core.springs import TurningPoint
+from harness.core.trajectory import Solution, Trajectory
+from harness.core.validation import require_run_length
+from harness.runs.base import Run
+from harness.solvers.msm.pendulum import (
+    PendulumInversion,
+    PendulumMsmSolution,
+    Variant,
+    applicability,
+    initial_state,
+    invert_initial_state,
+)
+from harness.solvers.mujoco.options import MujocoOptions, Timestep, choose_timestep
+from harness.solvers.reference.pendulum import solve_pendulum_reference
+from harness.systems.pendulum.equations import turning_point
+from harness.systems.pendulum.params import PendulumAmplitudes, PendulumParams, PendulumState
+from harness.systems.registry import PENDULUM
+
+SIGNALS = PENDULUM.signals
+
+#: A poor MSM, as for the oscillator: a period (either motion) off by more than 1 %.
+MSM_POOR_PERIOD_ERROR = 0.01
+
+
+@dataclasses.dataclass(frozen=True)
+class PendulumOptions:
+    """How to run a pendulum case.
+
+    Attributes
+    ----------
+    periods : float
+        Length of the run in linear swing periods 2 pi / w, in (0, 10000].
+    variant : Variant
+        The reading of (41)-(43): printed (default) or corrected (ERRATA items 8-9).
+    mujoco : MujocoOptions
+    """
+
+    periods: float = 10.0
+    variant: Variant = Variant.PRINTED
+    mujoco: MujocoOptions = MujocoOptions()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "periods", require_run_length(self.periods))
+
+
+@dataclasses.dataclass(frozen=True)
+class PreparedPendulum:
+    """A validated pendulum case: its initial state, the MSM's inversion and the timestep."""
+
+    scaled: ScaledCase[PendulumParams, PendulumAmplitudes | PendulumState]
+    options: PendulumOptions
+    state: PendulumState
+    inversion: PendulumInversion
+    msm_reason: str
+    turning: TurningPoint
+    timestep: Timestep
+
+    @property
+    def params(self) -> PendulumParams:
+        return self.scaled.case.params
+
+    @property
+    def swing_period(self) -> float:
+        """2 pi / w, the run's unit of length."""
+        return 2.0 * math.pi / self.params.w
+
+    @property
+    def t_end(self) -> float:
+        return self.options.periods * self.swing_period
+
+
+@dataclasses.dataclass(frozen=True)
+class PendulumDetails:
+    """The pendulum's own figures of a run.
+
+    Attributes
+    ----------
+    periods : dict
+        source -> {"z": T_z, "phi": T_phi} measured on each source, plus "msm_formula": the
+        MSM's own 2 pi/(Gamma1 + Gamma2) and 2 pi/(Gamma5 + Gamma6).
+    junction_residual : float
+        The reference's largest violation of the balance (36) on the grid.
+    """
+
+    periods: dict[str, dict[str, float]]
+    junction_residual: float
+
+
+PendulumRun = Run[PreparedPendulum, PendulumDetails]
+
+
+def prepare(scaled: ScaledCase, options: PendulumOptions) -> PreparedPendulum:
+    """Validate a case and its options; raises `harness.core.errors.HarnessInputError` subclasses."""
+    params = scaled.case.params
+    applicable, reason = applicability(params)
+    initial = scaled.case.initial
+    if isinstance(initial, PendulumAmplitudes):
+        if not applicable:
+            raise ParameterError(
+                f"initial state must be (z0, v0, phi0, omega0) here: amplitudes need (41)-(43), and {reason}"
+            )
+        state = initial_state(params, initial, options.variant)
+        inversion = PendulumInversion(initial, "given as (a10, a20, psi10, psi20)")
+    else:
+        state = initial
+        inversion = invert_initial_state(params, state, options.variant)
+    if not 1.0 + state.z0 > 0.0:
+        raise ParameterError(f"z0 must be > -1 (the radius 1 + z0 must be > 0), got {state.z0!r}")
+    turning = turning_point(params, state, mu=options.mujoco.mu)
+    timestep = choose_timestep(params.chain, turning, options.mujoco)
+    return PreparedPendulum(scaled, options, state, inversion, reason, turning, timestep)
+
+
+def _flags(prepared: PreparedPendulum, reference_on_grid: Trajectory, periods, mujoco_solution) -> tuple[Flag, ...]:
+    params = prepared.params
+    least = [float(np.min(reference_on_grid[f"z{i}"])) + zr for i, zr in enumerate(params.static_elongations, start=1)]
+    flags = negative_length_flags(params.rest_lengths, least, unit="L_s")
+    if not prepared.inversion.applicable:
+        flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}"))
+    else:
+        errors = {m: abs(periods["msm"][m] - periods["reference"][m]) / periods["reference"][m] for m in ("z", "phi")}
+        if max(errors.values()) > MSM_POOR_PERIOD_ERROR:
+            flags.append(
+                Flag(
+                    FlagKind.MSM_POOR,
+                    f"MSM is poor here: period errors {errors['z']:.2%} (z), {errors['phi']:.2%} (phi)",
+                )
+            )
+    return tuple(flags + divergence_flags(mujoco_solution.diverged_at))
+
+
+def execute(prepared: PreparedPendulum) -> PendulumRun:
+    """Run the reference, the MSM and MuJoCo on a prepared case and compare them."""
+    from harness.solvers.mujoco.pendulum import simulate_pendulum
+
+    started = time.perf_counter()
+    params, state, t_end = prepared.params, prepared.state, prepared.t_end
+    reference = solve_pendulum_reference(params, state, t_end=t_end)
+    mujoco_solution = simulate_pendulum(
+        prepared.scaled.physical,
+        state=state,
+        t_end=t_end,
+        options=prepared.options.mujoco,
+        turning=prepared.turning,
+        timestep=prepared.timestep,
+    )
+    sources: list[Solution] = [mujoco_solution]
+    msm_solution = None
+    if prepared.inversion.applicable:
+        msm_solution = PendulumMsmSolution.of(
+            params, prepared.inversion.amplitudes, t_end=t_end, variant=prepared.options.variant
+        )
+        sources.insert(0, msm_solution)
+    grid = mujoco_solution.samples.t
+    comparison = compare(
+        reference,
+        sources,
+        grid=grid,
+        first_period=prepared.swing_period,
+        signals=SIGNALS,
+        energy=functools.partial(PENDULUM.massless_energy, params),
+        position=PENDULUM.position,
+    )
+    periods = {s.source: longitudinal_and_swing_periods(s) for s in (reference, *sources)}
+    if msm_solution is not None:
+        periods["msm_formula"] = {"z": msm_solution.longitudinal_period, "phi": msm_solution.swing_period}
+    return Run(
+        system=PENDULUM.name,
+        prepared=prepared,
+        solutions={solution.source: solution for solution in (reference, *sources)},
+        comparison=comparison,
+        flags=_flags(prepared, comparison.trajectories["reference"], periods, mujoco_solution),
+        details=PendulumDetails(periods=periods, junction_residual=float(np.max(reference.junction_residual(grid)))),
+        wall_seconds=time.perf_counter() - started,
+    )

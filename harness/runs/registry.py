@@ -1,0 +1,76 @@
+"""How each system is run: one `Runner` per system, keyed by the system's name."""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from harness.core.case import ScaledCase
+from harness.runs import oscillator, pendulum
+from harness.runs.base import Prepared, Run
+from harness.solvers.msm.oscillator import MsmOrder
+from harness.solvers.msm.pendulum import Variant
+from harness.solvers.mujoco.options import MujocoOptions
+from harness.systems.base import System
+from harness.systems.registry import OSCILLATOR, PENDULUM
+
+
+@dataclasses.dataclass(frozen=True)
+class Runner:
+    """One system's run: its options, `prepare` and `execute`.
+
+    Attributes
+    ----------
+    system : System
+    choices : mapping of str to enum type
+        The system's own run options beyond the shared ones (periods, MuJoCo), each an enum.
+    make_options : callable
+        (periods, MujocoOptions, **choices) -> the system's options dataclass.
+    prepare : callable
+        (ScaledCase, options) -> prepared run; raises `harness.core.errors.HarnessInputError`.
+    execute : callable
+        Prepared run -> `Run` (imports MuJoCo).
+    prepared_type : type
+        The type ``prepare`` returns.
+    """
+
+    system: System
+    choices: Mapping[str, type[enum.Enum]]
+    make_options: Callable[..., Any]
+    prepare: Callable[[ScaledCase, Any], Prepared]
+    execute: Callable[[Any], Run]
+    prepared_type: type
+
+
+RUNNERS: Mapping[str, Runner] = {
+    OSCILLATOR.name: Runner(
+        system=OSCILLATOR,
+        choices={"msm_order": MsmOrder},
+        make_options=lambda periods, mujoco, msm_order=MsmOrder.SECOND: oscillator.OscillatorOptions(
+            periods=periods, msm_order=msm_order, mujoco=mujoco
+        ),
+        prepare=oscillator.prepare,
+        execute=oscillator.execute,
+        prepared_type=oscillator.PreparedOscillator,
+    ),
+    PENDULUM.name: Runner(
+        system=PENDULUM,
+        choices={"variant": Variant},
+        make_options=lambda periods, mujoco, variant=Variant.PRINTED: pendulum.PendulumOptions(
+            periods=periods, variant=variant, mujoco=mujoco
+        ),
+        prepare=pendulum.prepare,
+        execute=pendulum.execute,
+        prepared_type=pendulum.PreparedPendulum,
+    ),
+}
+
+
+def runner_of(prepared: Prepared) -> Runner:
+    """The runner whose `prepare` made ``prepared``."""
+    for runner in RUNNERS.values():
+        if isinstance(prepared, runner.prepared_type):
+            return runner
+    raise TypeError(f"prepared must come from a runner's prepare, got {type(prepared).__name__}")

@@ -1,0 +1,118 @@
+"""Options of a MuJoCo run, the integrators' stability limits and the timestep rule.
+
+This module does not import MuJoCo, so a run's options are validated before the heavy imports.
+
+The stiffest motion of the tiny-mass model is the junction's own (fast) mode, with frequency
+omega_j^2 = (k1 f1'(Z1) + k2 f2'(Z2)) / (mu m); its largest value over the motion is at the
+turning point, where the elongations are largest. In tau units (omega_j / omega),
+
+    omega_j,max^2 = (c1 f1'(Z1max) + c2 f2'(Z2max)) / mu,    c_i = k_i / k_e.
+
+The default step is h = 1 / omega_j,max. The limits on h omega_j,max were measured here with
+the harness model (bisecting h until the fast mode grows): RK4 is stable to about 2.8 (the
+classical RK4 interval on the imaginary axis is 2 sqrt 2 = 2.83), semi-implicit Euler and
+implicitfast to 2 (MuJoCo never treats callback stiffness implicitly).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+
+from harness.core.errors import OptionError
+from harness.core.springs import SeriesChain, TurningPoint
+from harness.core.validation import require_finite
+
+
+class Integrator(enum.Enum):
+    RK4 = "rk4"
+    EULER = "euler"
+    IMPLICITFAST = "implicitfast"
+
+
+class Stiffness(enum.Enum):
+    """Where the spring forces come from."""
+
+    CALLBACK = "callback"
+    NATIVE_POLYNOMIAL = "native_polynomial"
+    PYTHON_CALLBACK = "python_callback"  # benchmark only: the same law through the Python bindings
+
+
+class SlowStart(enum.Enum):
+    """How the junction is placed on the slow manifold at tau = 0."""
+
+    FIRST_ORDER = "first_order"  # force balance plus the O(mu) shift that accelerates the junction
+    BALANCE = "balance"  # force balance only: leaves an O(mu) fast oscillation
+
+
+#: max stable h * omega_j,max (see module docstring).
+STABILITY_LIMIT = {Integrator.RK4: 2.8, Integrator.EULER: 2.0, Integrator.IMPLICITFAST: 2.0}
+
+
+@dataclasses.dataclass(frozen=True)
+class MujocoOptions:
+    """Options of a MuJoCo run.
+
+    Attributes
+    ----------
+    mu : float
+        Junction mass over body mass, in (0, 1).
+    integrator : Integrator
+    dt : float or None
+        Timestep in tau units; None for 1/omega_j,max. Checked against the stability limit
+        when the motion is known (`choose_timestep`).
+    stiffness : Stiffness
+    slow_start : SlowStart
+    """
+
+    mu: float = 1e-4
+    integrator: Integrator = Integrator.RK4
+    dt: float | None = None
+    stiffness: Stiffness = Stiffness.CALLBACK
+    slow_start: SlowStart = SlowStart.FIRST_ORDER
+
+    def __post_init__(self) -> None:
+        mu = require_finite("mu", self.mu, OptionError)
+        if not 0.0 < mu < 1.0:
+            raise OptionError(f"mu must be in (0, 1) (junction mass / body mass), got {self.mu!r}")
+        object.__setattr__(self, "mu", mu)
+        if self.dt is not None:
+            dt = require_finite("dt", self.dt, OptionError)
+            if dt <= 0.0:
+                raise OptionError(f"dt must be in (0, stability limit] (tau units) or None, got {self.dt!r}")
+            object.__setattr__(self, "dt", dt)
+        for name, kind in (("integrator", Integrator), ("stiffness", Stiffness), ("slow_start", SlowStart)):
+            if not isinstance(getattr(self, name), kind):
+                allowed = ", ".join(member.value for member in kind)
+                raise OptionError(f"{name} must be a {kind.__name__} ({allowed}), got {getattr(self, name)!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Timestep:
+    """The MuJoCo step in tau units and the limit it was checked against."""
+
+    h: float
+    limit: float
+    omega_j_max: float
+    integrator: Integrator
+
+
+def choose_timestep(
+    chain: SeriesChain, turning: TurningPoint, options: MujocoOptions, *, skip_checks: bool = False
+) -> Timestep:
+    """The default step 1/omega_j,max, or ``options.dt`` if it is within the stability limit.
+
+    ``skip_checks=True`` accepts any ``dt`` (for showing that divergence is detected).
+    """
+    omega_j = chain.junction_frequency(turning.elongations, mu=options.mu)
+    integrator = options.integrator
+    limit = STABILITY_LIMIT[integrator] / omega_j
+    if options.dt is None:
+        return Timestep(1.0 / omega_j, limit, omega_j, integrator)
+    if options.dt > limit and not skip_checks:
+        raise OptionError(
+            f"dt must be in (0, {limit:.6g}] (tau units: {integrator.value} stability limit "
+            f"{STABILITY_LIMIT[integrator]} / omega_j,max, omega_j,max = {omega_j:.6g} at mu = {options.mu:g}), "
+            f"got {options.dt!r}"
+        )
+    return Timestep(options.dt, limit, omega_j, integrator)

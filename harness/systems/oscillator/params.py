@@ -1,0 +1,182 @@
+"""Parameters of the 1-DoF oscillator (paper Section 2), physical and dimensionless.
+
+The dimensionless form is the one of eqs. (5)-(7), with the corrected time scale of
+ERRATA item 1::
+
+    k_e = k1 k2 / (k1 + k2),   omega = sqrt(k_e / m),   tau = omega t,
+    L = L10 + L20,   z_i = Z_i / L,   alpha_i = Lambda_i L**2,   lam = k2 / k1,
+    z0 = Z0 / L,   v0 = V0 / (L omega).
+
+The map is exact in both directions: a dimensionless set together with its `Scales`
+(m, L, k_e) gives back the physical set.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from harness.core.case import Case, Scales
+from harness.core.errors import ParameterError
+from harness.core.schema import CaseSchema, InitialGroup
+from harness.core.springs import SeriesChain, series_stiffness, series_stiffnesses, spring_constants
+from harness.core.validation import require_finite_fields, require_nonnegative, require_open_unit, require_positive
+
+
+@dataclasses.dataclass(frozen=True)
+class OscillatorParams:
+    """Dimensionless parameters of eqs. (5)-(6).
+
+    Attributes
+    ----------
+    lam : float
+        lambda = k2/k1 > 0.
+    alpha1, alpha2 : float
+        alpha_i = Lambda_i L**2 >= 0.
+    l1_fraction : float
+        L10 / L, in (0, 1). Only the geometry (3D view, spring lengths) sees it.
+    """
+
+    lam: float
+    alpha1: float
+    alpha2: float
+    l1_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lam", require_positive("lam", self.lam))
+        object.__setattr__(self, "alpha1", require_nonnegative("alpha1", self.alpha1))
+        object.__setattr__(self, "alpha2", require_nonnegative("alpha2", self.alpha2))
+        object.__setattr__(self, "l1_fraction", require_open_unit("l1_fraction", self.l1_fraction))
+
+    @property
+    def stiffnesses(self) -> tuple[float, float]:
+        """Spring stiffnesses in units of k_e (`harness.core.springs.series_stiffnesses`)."""
+        return series_stiffnesses(self.lam)
+
+    @property
+    def alphas(self) -> tuple[float, float]:
+        return (self.alpha1, self.alpha2)
+
+    @property
+    def chain(self) -> SeriesChain:
+        """The two cubic springs of eq. (6), in units of k_e and L."""
+        return SeriesChain.paper(self.lam, self.alpha1, self.alpha2)
+
+    @property
+    def rest_lengths(self) -> tuple[float, float]:
+        """L10/L and L20/L."""
+        return (self.l1_fraction, 1.0 - self.l1_fraction)
+
+    def to_physical(self, scales: Scales = Scales()) -> PhysicalOscillatorParams:
+        k1, k2 = spring_constants(self.lam, scales.stiffness)
+        return PhysicalOscillatorParams(
+            m=scales.mass,
+            k1=k1,
+            k2=k2,
+            Lambda1=self.alpha1 / scales.length**2,
+            Lambda2=self.alpha2 / scales.length**2,
+            L10=self.l1_fraction * scales.length,
+            L20=(1.0 - self.l1_fraction) * scales.length,
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicalOscillatorParams:
+    """Physical parameters of eqs. (1)-(3), SI units.
+
+    Attributes
+    ----------
+    m : float
+        Body mass [kg].
+    k1, k2 : float
+        Linear stiffnesses [N/m] of the wall-side and body-side springs.
+    Lambda1, Lambda2 : float
+        Cubic coefficients [1/m^2]: F_i = k_i (Z_i + Lambda_i Z_i^3).
+    L10, L20 : float
+        Natural lengths [m].
+    """
+
+    m: float
+    k1: float
+    k2: float
+    Lambda1: float
+    Lambda2: float
+    L10: float
+    L20: float
+
+    def __post_init__(self) -> None:
+        for name in ("m", "k1", "k2", "L10", "L20"):
+            object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        for name in ("Lambda1", "Lambda2"):
+            object.__setattr__(self, name, require_nonnegative(name, getattr(self, name)))
+
+    @property
+    def scales(self) -> Scales:
+        return Scales(
+            mass=self.m,
+            length=self.L10 + self.L20,
+            stiffness=series_stiffness(self.k1, self.k2),
+        )
+
+    def to_dimensionless(self) -> OscillatorParams:
+        length = self.L10 + self.L20
+        return OscillatorParams(
+            lam=self.k2 / self.k1,
+            alpha1=self.Lambda1 * length**2,
+            alpha2=self.Lambda2 * length**2,
+            l1_fraction=self.L10 / length,
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class AmplitudePhase:
+    """Initial state as the MSM amplitude and phase (b0, psi0) of eq. (27)."""
+
+    b0: float
+    psi0: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_finite_fields(self, ("b0", "psi0"))
+        if self.b0 <= 0.0:
+            raise ParameterError(f"b0 must be > 0 (b0 = 0 is no motion), got {self.b0!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class PositionVelocity:
+    """Initial state (z0, v0) of eq. (7): body displacement and velocity, dimensionless."""
+
+    z0: float
+    v0: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_finite_fields(self, ("z0", "v0"))
+        if self.z0 == 0.0 and self.v0 == 0.0:
+            raise ParameterError("z0 and v0 must not both be 0 (that is no motion), got z0 = v0 = 0")
+
+
+
+PRESETS: dict[str, Case] = {
+    # Fig. 2 of the paper, caption values.
+    "fig2a": Case(OscillatorParams(lam=8.0, alpha1=0.8, alpha2=1.4), AmplitudePhase(0.1, 0.0), "fig2a"),
+    "fig2b": Case(OscillatorParams(lam=0.1, alpha1=1.9, alpha2=1.4), AmplitudePhase(0.5, 0.0), "fig2b"),
+}
+
+#: What ``--set`` and scenario files may say about an oscillator case.
+SCHEMA = CaseSchema(
+    system="oscillator",
+    presets=PRESETS,
+    # Fig. 2(b): the case the MSM describes well.
+    default_preset="fig2b",
+    dimensionless_names=("lam", "alpha1", "alpha2", "l1_fraction"),
+    physical_names=("m", "k1", "k2", "Lambda1", "Lambda2", "L10", "L20"),
+    initial_groups={
+        "amplitude": InitialGroup(("b0", "psi0"), AmplitudePhase, {"b0": 0.0, "psi0": 0.0}),
+        "state": InitialGroup(("z0", "v0"), PositionVelocity, {"z0": 0.0, "v0": 0.0}),
+        "physical state": InitialGroup(
+            ("Z0", "V0"),
+            PositionVelocity,
+            {"Z0": 0.0, "V0": 0.0},
+            lambda v, scales: {"z0": v["Z0"] / scales.length, "v0": v["V0"] / (scales.length * scales.omega)},
+        ),
+    },
+)
