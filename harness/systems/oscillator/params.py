@@ -19,12 +19,13 @@ import math
 from harness.core.case import Case, Scales
 from harness.core.errors import ParameterError
 from harness.core.schema import CaseSchema, InitialGroup
-from harness.core.springs import SeriesChain, series_stiffness, series_stiffnesses, spring_constants
-from harness.core.validation import require_finite_fields, require_nonnegative, require_open_unit, require_positive
+from harness.core.springs import series_stiffness, spring_constants
+from harness.core.validation import require_finite_fields, require_open_unit
+from harness.systems.two_springs import PhysicalTwoCubicSprings, TwoCubicSprings
 
 
 @dataclasses.dataclass(frozen=True)
-class OscillatorParams:
+class OscillatorParams(TwoCubicSprings):
     """Dimensionless parameters of eqs. (5)-(6).
 
     Attributes
@@ -37,30 +38,11 @@ class OscillatorParams:
         L10 / L, in (0, 1). Only the geometry (3D view, spring lengths) sees it.
     """
 
-    lam: float
-    alpha1: float
-    alpha2: float
     l1_fraction: float = 0.5
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lam", require_positive("lam", self.lam))
-        object.__setattr__(self, "alpha1", require_nonnegative("alpha1", self.alpha1))
-        object.__setattr__(self, "alpha2", require_nonnegative("alpha2", self.alpha2))
+        super().__post_init__()
         object.__setattr__(self, "l1_fraction", require_open_unit("l1_fraction", self.l1_fraction))
-
-    @property
-    def stiffnesses(self) -> tuple[float, float]:
-        """Spring stiffnesses in units of k_e (`harness.core.springs.series_stiffnesses`)."""
-        return series_stiffnesses(self.lam)
-
-    @property
-    def alphas(self) -> tuple[float, float]:
-        return (self.alpha1, self.alpha2)
-
-    @property
-    def chain(self) -> SeriesChain:
-        """The two cubic springs of eq. (6), in units of k_e and L."""
-        return SeriesChain.paper(self.lam, self.alpha1, self.alpha2)
 
     @property
     def rest_lengths(self) -> tuple[float, float]:
@@ -81,34 +63,8 @@ class OscillatorParams:
 
 
 @dataclasses.dataclass(frozen=True)
-class PhysicalOscillatorParams:
-    """Physical parameters of eqs. (1)-(3), SI units.
-
-    Attributes
-    ----------
-    m : float
-        Body mass [kg].
-    k1, k2 : float
-        Linear stiffnesses [N/m] of the wall-side and body-side springs.
-    Lambda1, Lambda2 : float
-        Cubic coefficients [1/m^2]: F_i = k_i (Z_i + Lambda_i Z_i^3).
-    L10, L20 : float
-        Natural lengths [m].
-    """
-
-    m: float
-    k1: float
-    k2: float
-    Lambda1: float
-    Lambda2: float
-    L10: float
-    L20: float
-
-    def __post_init__(self) -> None:
-        for name in ("m", "k1", "k2", "L10", "L20"):
-            object.__setattr__(self, name, require_positive(name, getattr(self, name)))
-        for name in ("Lambda1", "Lambda2"):
-            object.__setattr__(self, name, require_nonnegative(name, getattr(self, name)))
+class PhysicalOscillatorParams(PhysicalTwoCubicSprings):
+    """Physical parameters of eqs. (1)-(3), SI units (`PhysicalTwoCubicSprings`)."""
 
     @property
     def scales(self) -> Scales:

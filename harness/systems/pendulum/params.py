@@ -24,14 +24,9 @@ import math
 from harness.core.case import Case, Scales
 from harness.core.errors import ParameterError
 from harness.core.schema import CaseSchema, InitialGroup
-from harness.core.springs import CubicSpring, SeriesChain, series_stiffness, series_stiffnesses, spring_constants
-from harness.core.validation import (
-    require_finite,
-    require_finite_fields,
-    require_nonnegative,
-    require_open_unit,
-    require_positive,
-)
+from harness.core.springs import CubicSpring, SeriesChain, series_stiffness, spring_constants
+from harness.core.validation import require_finite, require_finite_fields, require_open_unit, require_positive
+from harness.systems.two_springs import PhysicalTwoCubicSprings, TwoCubicSprings
 
 
 def swing_frequency_bound(lam: float, alpha1: float, alpha2: float) -> float:
@@ -40,7 +35,7 @@ def swing_frequency_bound(lam: float, alpha1: float, alpha2: float) -> float:
 
 
 @dataclasses.dataclass(frozen=True)
-class PendulumParams:
+class PendulumParams(TwoCubicSprings):
     """Dimensionless parameters of eqs. (34)-(36), unit L_s.
 
     Attributes
@@ -55,16 +50,11 @@ class PendulumParams:
         L10 / (L10 + L20), in (0, 1); only the geometry sees it.
     """
 
-    lam: float
-    alpha1: float
-    alpha2: float
     w: float
     l1_fraction: float = 0.5
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lam", require_positive("lam", self.lam))
-        object.__setattr__(self, "alpha1", require_nonnegative("alpha1", self.alpha1))
-        object.__setattr__(self, "alpha2", require_nonnegative("alpha2", self.alpha2))
+        super().__post_init__()
         object.__setattr__(self, "l1_fraction", require_open_unit("l1_fraction", self.l1_fraction))
         w = require_finite("w", self.w)
         bound = swing_frequency_bound(self.lam, self.alpha1, self.alpha2)
@@ -74,20 +64,6 @@ class PendulumParams:
                 f"lam = {self.lam:g}, alpha1 = {self.alpha1:g}, alpha2 = {self.alpha2:g}), got {self.w!r}"
             )
         object.__setattr__(self, "w", w)
-
-    @property
-    def stiffnesses(self) -> tuple[float, float]:
-        """k_i / k_e, as for the oscillator (`harness.core.springs.series_stiffnesses`)."""
-        return series_stiffnesses(self.lam)
-
-    @property
-    def alphas(self) -> tuple[float, float]:
-        return (self.alpha1, self.alpha2)
-
-    @property
-    def chain(self) -> SeriesChain:
-        """The springs; their elongations here are total ones, z_ir + z_i."""
-        return SeriesChain.paper(self.lam, self.alpha1, self.alpha2)
 
     @property
     def static_force(self) -> float:
@@ -126,23 +102,15 @@ class PendulumParams:
 
 
 @dataclasses.dataclass(frozen=True)
-class PhysicalPendulumParams:
-    """Physical parameters, SI units: the oscillator's springs and body, and gravity g."""
+class PhysicalPendulumParams(PhysicalTwoCubicSprings):
+    """Physical parameters, SI units: the springs and body (`PhysicalTwoCubicSprings`) and
+    gravity g [m/s^2]."""
 
-    m: float
-    k1: float
-    k2: float
-    Lambda1: float
-    Lambda2: float
-    L10: float
-    L20: float
     g: float
 
     def __post_init__(self) -> None:
-        for name in ("m", "k1", "k2", "L10", "L20", "g"):
-            object.__setattr__(self, name, require_positive(name, getattr(self, name)))
-        for name in ("Lambda1", "Lambda2"):
-            object.__setattr__(self, name, require_nonnegative(name, getattr(self, name)))
+        super().__post_init__()
+        object.__setattr__(self, "g", require_positive("g", self.g))
 
     @property
     def static_elongations(self) -> tuple[float, float]:
