@@ -10,7 +10,7 @@ import json
 import statistics
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +24,23 @@ from harness.systems.oscillator.params import PRESETS
 from harness.systems.registry import OSCILLATOR
 
 ROUNDS = 5
+
+#: Every figure `measure` returns: (unit, meaning), in the order printed. Ratios have the unit
+#: "ratio"; seconds and rates are wall clock; errors are dimensionless (unit L = L10 + L20).
+FIGURES: dict[str, tuple[str, str]] = {
+    "callback_over_native": (
+        "ratio",
+        "MuJoCo steps/s with the numba cfunc spring callback over native polynomial stiffness (Fig. 2(a))",
+    ),
+    "python_callback_over_native": ("ratio", "the same spring law as a Python callback, steps/s over native"),
+    "native_steps_per_s": ("steps/s", "MuJoCo steps per wall-clock second, native polynomial stiffness, Fig. 2(a)"),
+    "reference_speedup_vs_ida": ("ratio", "IDA wall time over the reference's, 10 periods of Fig. 2(a) (a lower bound)"),
+    "reference_seconds": ("s", "wall time of the reference (DOP853), 10 periods of Fig. 2(a), 2001 points"),
+    "ida_seconds": ("s", "wall time of SUNDIALS IDA at rtol 1e-11 on the same run"),
+    "reference_x_error": ("L", "max |x - truth| of the reference (truth: the reference at rtol 1e-13)"),
+    "ida_x_error": ("L", "max |x - truth| of IDA at rtol 1e-11"),
+    "rerun_samples_per_s": ("samples/s", "time samples (15 scalars + 3D scene) written to a recording per second"),
+}
 
 
 def _interleaved_medians(runs: dict[str, Callable[[], float]], rounds: int = ROUNDS) -> dict[str, float]:
@@ -154,11 +171,30 @@ def measure() -> dict[str, float]:
     }
 
 
+def _documented(figures: Mapping[str, float]) -> None:
+    undocumented = [name for name in figures if name not in FIGURES]
+    if undocumented:
+        raise ValueError(f"bench figures without a unit and meaning in FIGURES: {undocumented}")
+
+
+def format_table(figures: Mapping[str, float]) -> str:
+    """The figures as a text table: key, value, unit, meaning (`FIGURES`), one line each."""
+    _documented(figures)
+    rows = [("key", "value", "unit", "meaning")]
+    rows += [(name, f"{value:.4g}", *FIGURES[name]) for name, value in figures.items()]
+    widths = [max(len(row[i]) for row in rows) for i in range(3)]
+    return "\n".join(
+        "  ".join((*(cell.ljust(w) for cell, w in zip(row[:3], widths)), row[3])).rstrip() for row in rows
+    )
+
+
+def to_json(figures: Mapping[str, float]) -> str:
+    """The figures as flat JSON numbers, as always, plus ``"units"``: each figure's unit."""
+    _documented(figures)
+    return json.dumps({**figures, "units": {name: FIGURES[name][0] for name in figures}}, indent=2)
+
+
 def main(*, as_json: bool) -> int:
     figures = measure()
-    if as_json:
-        print(json.dumps(figures, indent=2))
-    else:
-        for name, value in figures.items():
-            print(f"{name:30s} {value:.4g}")
+    print(to_json(figures) if as_json else format_table(figures))
     return 0

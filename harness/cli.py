@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 from harness.core.errors import HarnessInputError, OptionError
+from harness.core.version import __version__
 from harness.solvers.msm.oscillator import MsmOrder
 from harness.solvers.msm.pendulum import Variant
 from harness.solvers.mujoco.options import Integrator
@@ -16,9 +18,25 @@ from harness.systems.registry import OSCILLATOR, PENDULUM
 
 EXIT_INPUT_ERROR = 2
 
+#: What ``harness --help`` tells a user (the module docstring above is for developers).
+DESCRIPTION = """\
+Check the closed-form asymptotic (multiple scales, MSM) solutions of oscillators on two cubic
+springs in series against a reference integrator and MuJoCo, and record the comparison for
+the rerun viewer."""
+
+
+#: A negative number, also in scientific notation or as -inf/-nan (argparse's own pattern
+#: misses "-1e-4" and then reads it as an unknown option).
+NEGATIVE_NUMBER = re.compile(r"^-(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
+
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a usage error in one line (no usage dump) and exits 2."""
+    """argparse that reports a usage error in one line (no usage dump) and exits 2, and reads
+    every negative number (``--mu -1e-4``) as a value: no option of ours looks like one."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str):
         sys.stderr.write(f"harness: error: {message}\n")
@@ -54,7 +72,7 @@ def _pendulum_arguments(parser: argparse.ArgumentParser) -> None:
         "--variant",
         choices=[v.value for v in Variant],
         default=Variant.PRINTED.value,
-        help="(41)-(43) as printed, or corrected (ERRATA items 8-9)",
+        help="(41)-(43) as printed, or corrected (errata items 8-9, docs/errata.md)",
     )
 
 
@@ -69,9 +87,27 @@ SYSTEM_ARGUMENTS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None]
 }
 
 
+def _epilog() -> str:
+    """The systems of ``harness run`` and their presets, under the top-level help."""
+    lines = []
+    for system in (OSCILLATOR, PENDULUM):
+        presets = sorted(system.schema.presets)
+        what = SYSTEM_ARGUMENTS[system.name][0].split(";")[0]
+        lines.append(f"  {system.name:12s} {what} (preset{'s' if len(presets) > 1 else ''} {', '.join(presets)})")
+    return (
+        "systems of `harness run`:\n" + "\n".join(lines) + "\n\n"
+        "`harness <command> --help` lists a command's options, `harness run <system> --help` a system's."
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="harness", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = _Parser(
+        prog="harness", description=DESCRIPTION, epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--version", action="version", version=f"harness {__version__}", help="print the version and exit")
+    commands = parser.add_subparsers(
+        dest="command", required=True, parser_class=_Parser, title="commands", metavar="{run,view,bench}"
+    )
 
     run = commands.add_parser("run", help="solve a system three ways, compare, record")
     systems = run.add_subparsers(dest="system", required=True, parser_class=_Parser)
@@ -90,8 +126,8 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     view.add_argument("--port", type=int, default=9090, help="web viewer HTTP port (default 9090)")
 
-    bench = commands.add_parser("bench", help="measure speed ratios side by side")
-    bench.add_argument("--json", action="store_true")
+    bench = commands.add_parser("bench", help="measure speed ratios side by side, each with its unit")
+    bench.add_argument("--json", action="store_true", help="the figures as JSON, with their units under \"units\"")
     return parser
 
 

@@ -8,10 +8,13 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from harness.outputs.summaries.common import Summary
 from harness.runs.base import Run
+
+if TYPE_CHECKING:
+    from harness.outputs.scenes import OscillatorScene, PendulumScene, Scene
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,7 +30,7 @@ class SystemOutputs:
     """
 
     summarize: Callable[[Run, str | None], Summary]
-    scene: Callable[[Run], Any]
+    scene: Callable[[Run], Scene]
 
 
 def _oscillator_summary(run: Run, recording: str | None) -> Summary:
@@ -36,7 +39,7 @@ def _oscillator_summary(run: Run, recording: str | None) -> Summary:
     return oscillator_summary(run, recording=recording)
 
 
-def _oscillator_scene(run: Run):
+def _oscillator_scene(run: Run) -> OscillatorScene:
     from harness.outputs.scenes import OscillatorScene
 
     return OscillatorScene(rest_lengths=run.prepared.scaled.case.params.rest_lengths)
@@ -48,7 +51,7 @@ def _pendulum_summary(run: Run, recording: str | None) -> Summary:
     return pendulum_summary(run, recording=recording)
 
 
-def _pendulum_scene(run: Run):
+def _pendulum_scene(run: Run) -> PendulumScene:
     from harness.outputs.scenes import PendulumScene
 
     params = run.prepared.scaled.case.params

@@ -175,8 +175,20 @@ def text_table(summary: Summary) -> str:
     return "\n".join(lines + summary.notes)
 
 
+def markdown_cell(text: str) -> str:
+    """``text`` safe inside a Markdown table cell: a ``|`` (as in ``max |x - ref|``) would
+    end the cell, so it is escaped as ``\\|``, which renders as ``|``."""
+    return text.replace("|", "\\|")
+
+
+def _markdown_row(cells: Sequence[str]) -> str:
+    return f"| {' | '.join(markdown_cell(cell) for cell in cells)} |"
+
+
 def markdown(summary: Summary) -> str:
+    """The summary as Markdown (the recording's summary page): title, table, notes. The table's
+    cells are escaped (`markdown_cell`); `text_table` prints them as they are."""
     header = ("quantity", *summary.sources)
-    lines = [f"# {summary.data['name']}", "", summary.title, "", f"| {' | '.join(header)} |", "|" + "---|" * len(header)]
-    lines += [f"| {' | '.join(row)} |" for row in summary.rows]
+    lines = [f"# {summary.data['name']}", "", summary.title, "", _markdown_row(header), "|" + "---|" * len(header)]
+    lines += [_markdown_row(row) for row in summary.rows]
     return "\n".join(lines + [""] + [f"- {note}" for note in summary.notes])

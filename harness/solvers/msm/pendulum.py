@@ -297,7 +297,7 @@ def applicability(params: PendulumParams) -> tuple[bool, str]:
     if params.w >= SWING_FREQUENCY_LIMIT:
         return True, (
             f"applicable, but w = {params.w:g} >= {SWING_FREQUENCY_LIMIT:g} is outside the range where "
-            "the first-order expansion is expected to hold (ERRATA item 10)"
+            "the first-order expansion is expected to hold (errata item 10, docs/errata.md)"
         )
     return True, f"4 w^2 - 1 = {detuning:.3g}, away from the internal resonance"
 
