@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+from helpers import assert_refused_in_one_line
 
 from harness.cli import main
 
@@ -45,15 +46,7 @@ BAD_INPUTS = [
 
 @pytest.mark.parametrize(("arguments", "field", "range_token"), BAD_INPUTS)
 def test_bad_input_is_refused_in_one_line(arguments, field, range_token, tmp_path, capsys):
-    out = tmp_path / "out"
-    assert main(["run", "oscillator", *arguments, "--out", str(out)]) == 2
-    captured = capsys.readouterr()
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("harness: error: ")
-    assert field in lines[0] and range_token in lines[0], lines[0]
-    assert captured.out == ""
-    assert not out.exists()
+    assert_refused_in_one_line("oscillator", arguments, field, range_token, tmp_path / "out", capsys)
 
 
 @pytest.mark.parametrize("make_out", [lambda tmp: tmp / "a-file" / "out", lambda tmp: "/proc/harness-out"])

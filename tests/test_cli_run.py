@@ -1,32 +1,18 @@
 """`harness run oscillator` end to end: JSON summary, recording read back, no callback left."""
 
-import contextlib
-import io
 import json
 
-import mujoco
 import numpy as np
 import pytest
+from callback_checks import assert_nothing_installed
 
-from harness.solvers.mujoco import callback
 from harness.cli import main
 from harness.outputs.recording import read_recording, series_path
 
 
-@pytest.fixture(scope="module")
-def fig2b_run(tmp_path_factory):
-    """(out, summary, stderr) of one short Fig. 2(b) run with --json."""
-    out = tmp_path_factory.mktemp("out")
-    stdout, stderr = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        status = main(["run", "oscillator", "--preset", "fig2b", "--periods", "2", "--out", str(out), "--json"])
-    assert status == 0
-    return out, json.loads(stdout.getvalue()), stderr.getvalue()  # stdout holds only the JSON
-
-
 def test_json_summary_has_the_documented_keys_and_sane_values(fig2b_run):
-    out, summary, stderr = fig2b_run
-    assert "period (exact" in stderr  # the table went to stderr
+    out, summary = fig2b_run.out, fig2b_run.summary
+    assert "period (exact" in fig2b_run.stderr  # the table went to stderr
     assert set(summary["params"]) >= {"lam", "alpha1", "alpha2"}
     assert set(summary["period"]) >= {"exact", "reference", "msm", "mujoco"}
     for source in ("msm", "mujoco"):
@@ -46,8 +32,8 @@ def test_json_summary_has_the_documented_keys_and_sane_values(fig2b_run):
 
 
 def test_recording_reads_back_what_the_run_computed(fig2b_run):
-    out, summary, _ = fig2b_run
-    contents = read_recording(out / "fig2b.rrd")
+    summary = fig2b_run.summary
+    contents = read_recording(fig2b_run.recording)
     t, x_mujoco = contents.series[series_path("signals", "x", "mujoco")]
     _, x_reference = contents.series[series_path("signals", "x", "reference")]
     _, error = contents.series[series_path("errors", "x", "mujoco")]
@@ -60,8 +46,7 @@ def test_recording_reads_back_what_the_run_computed(fig2b_run):
 def test_no_callback_is_left_installed_after_runs_and_refusals(tmp_path, capsys):
     assert main(["run", "oscillator", "--periods", "1", "--out", str(tmp_path)]) == 0
     assert main(["run", "oscillator", "--dt", "9", "--out", str(tmp_path / "x")]) == 2
-    assert callback.installed_callback_count() == 0
-    assert mujoco.get_mjcb_passive() is None
+    assert_nothing_installed()
 
 
 def test_msm_not_applicable_beyond_the_fold_and_the_run_goes_on(tmp_path, capsys):
@@ -76,10 +61,9 @@ def test_msm_not_applicable_beyond_the_fold_and_the_run_goes_on(tmp_path, capsys
 
 
 def test_view_without_display_says_so_in_one_line(fig2b_run, monkeypatch, capsys):
-    out, _, _ = fig2b_run
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    assert main(["view", str(out / "fig2b.rrd")]) == 2
+    assert main(["view", str(fig2b_run.recording)]) == 2
     line = capsys.readouterr().err.strip()
     assert "no display" in line and "--web" in line and "\n" not in line
 

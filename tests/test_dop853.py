@@ -55,19 +55,22 @@ def _both(chain, f0, t_end, rtol, atol, max_step):
 def _assert_same(ref, fast, t_end):
     assert fast.n_steps == len(ref.t) - 1
     assert fast.nfev == ref.nfev
-    # Step times: ~1e-13 relative asked for; the port repeats scipy's arithmetic (BLAS summation
-    # order included), so on this machine they agree bit for bit (measured 0). 1e-13 leaves room
-    # for a different BLAS build, where the sums round differently by ~1e-16 per step.
-    np.testing.assert_allclose(fast.ts, ref.t, rtol=1e-13, atol=0.0)
-    np.testing.assert_allclose(fast.y_old, ref.y.T[:-1], rtol=0.0, atol=1e-12)
+    # Where numpy's BLAS sums the stages as the port does (dop853.blas_sums_match), the port
+    # repeats scipy's arithmetic bit for bit: exact equality (measured 0 in every comparison
+    # below). With another BLAS build the sums round differently by ~1e-16 per step; over the
+    # ~400 steps of these runs (386 measured) that stays under 1e-13 relative in the step times
+    # and 1e-12 absolute in the O(1) states.
+    exact = dop853.blas_sums_match()
+    rtol, atol = (0.0, 0.0) if exact else (1e-13, 1e-12)
+    np.testing.assert_allclose(fast.ts, ref.t, rtol=rtol, atol=0.0)
+    np.testing.assert_allclose(fast.y_old, ref.y.T[:-1], rtol=0.0, atol=atol)
     t = np.linspace(0.0, t_end, 2001)
-    # Dense output, absolute: 1e-12 asked for (states are O(1)); measured 0 here.
-    np.testing.assert_allclose(fast(t), ref.sol(t), rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(fast(t), ref.sol(t), rtol=0.0, atol=atol)
     # At the step boundaries the segment choice (side="left") matters for the interpolant used.
-    np.testing.assert_allclose(fast(ref.t), ref.sol(ref.t), rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(fast(ref.t), ref.sol(ref.t), rtol=0.0, atol=atol)
     # Scalar call has the shape of OdeSolution's scalar call.
     assert fast(0.5 * t_end).shape == (2,)
-    np.testing.assert_allclose(fast(0.5 * t_end), ref.sol(0.5 * t_end), rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(fast(0.5 * t_end), ref.sol(0.5 * t_end), rtol=0.0, atol=atol)
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -111,9 +114,10 @@ def test_linear_force_is_the_cosine():
     )
     t = np.linspace(0.0, t_end, 2001)
     force, v = fast(t)
-    # 1e-10 asked for; the global error of DOP853 at rtol 1e-12 over 10 periods is ~1e-12.
-    np.testing.assert_allclose(force, x0 * np.cos(t), rtol=0.0, atol=1e-10)
-    np.testing.assert_allclose(v, -x0 * np.sin(t), rtol=0.0, atol=1e-10)
+    # Global error of DOP853 at rtol 1e-12 with the step cap over 10 periods: measured 2.2e-15
+    # (F) and 2.3e-15 (v) (this test, printing the maxima); 3e-14 is ~13x.
+    np.testing.assert_allclose(force, x0 * np.cos(t), rtol=0.0, atol=3e-14)
+    np.testing.assert_allclose(v, -x0 * np.sin(t), rtol=0.0, atol=3e-14)
 
 
 def test_replaces_scipy_dense_output_in_reference_solution():
@@ -127,9 +131,11 @@ def test_replaces_scipy_dense_output_in_reference_solution():
     )
     solution = ReferenceSolution(chain, turning, period, 2 * period, fast.nfev, fast)
     trajectory = solution.evaluate(np.linspace(0.0, 2 * period, 101))
-    # Energy is conserved by the motion; DOP853 at rtol 1e-12 holds it to ~1e-13 (test_reference).
-    assert np.max(np.abs(trajectory.signals["energy"] - turning.energy)) <= 1e-11 * turning.energy
-    # The junction balance holds by construction (F is the coordinate): round-off only.
+    # Energy is conserved by the motion; DOP853 at rtol 1e-12 holds it to a measured 2.5e-15
+    # relative over these two periods (this test, printing it); 3e-14 is 12x.
+    assert np.max(np.abs(trajectory.signals["energy"] - turning.energy)) <= 3e-14 * turning.energy
+    # The junction balance holds by construction (F is the coordinate): round-off only, a few
+    # ulps of the O(1) forces (measured 3.3e-16).
     assert np.max(solution.junction_residual(np.linspace(0.0, 2 * period, 101))) <= 1e-14
 
 

@@ -14,11 +14,18 @@ signal view and the 3D view point at entities that do not exist) and
 
 from __future__ import annotations
 
+import contextlib
+import importlib.util
 import os
+import sys
+import types
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import RECORDING_SIGNALS as SIGNALS
+from helpers import RECORDING_SOURCES as SOURCES
+from helpers import run_preset
 
 from harness.outputs import snapshot
 from harness.outputs.snapshot import BrowserUnavailable, SnapshotError, capture, check_playback, read_png
@@ -28,14 +35,13 @@ ARTIFACTS = Path(__file__).parent / "artifacts"
 GOOD = DATA / "playback-good.png"
 MISSING_ENTITIES = DATA / "playback-missing-entities.png"
 WRONG_TIMELINE = DATA / "playback-wrong-timeline.png"
-SIGNALS = ("z1", "z2", "x")
-SOURCES = ("reference", "msm", "mujoco")
 
 
 def _require_browser() -> None:
     try:
         snapshot.find_chromium()
-        snapshot._playwright()
+        if importlib.util.find_spec("playwright") is None:
+            raise BrowserUnavailable("playwright not installed (pip install -e '.[test]')")
     except BrowserUnavailable as error:
         if os.environ.get("CI", "").lower() == "true":
             pytest.fail(f"CI=true and {error}")
@@ -49,24 +55,16 @@ def browser() -> None:
 
 
 def _run_fig2b(out: Path) -> Path:
-    from harness.cli import main
-
-    assert main(["run", "oscillator", "--preset", "fig2b", "--periods", "2", "--out", str(out)]) == 0
-    return out / "fig2b.rrd"
-
-
-@pytest.fixture(scope="module")
-def fig2b_recording(tmp_path_factory) -> Path:
-    return _run_fig2b(tmp_path_factory.mktemp("e2e"))
+    return run_preset("oscillator", "fig2b", out).recording
 
 
 # --- in the browser ------------------------------------------------------------------------
 
 
 @pytest.mark.e2e
-def test_recording_plays_back_in_the_web_viewer(browser, fig2b_recording, capsys):
+def test_recording_plays_back_in_the_web_viewer(browser, fig2b_run, capsys):
     png = ARTIFACTS / "playback-fig2b.png"
-    shot = capture(fig2b_recording, png)  # raises SnapshotError on the crash page or a page error
+    shot = capture(fig2b_run.recording, png)  # raises SnapshotError on the crash page or a page error
     check = check_playback(shot.path)
     with capsys.disabled():
         print(f"\nscreenshot: {shot.path} ({shot.seconds:.1f} s in the browser)")
@@ -123,7 +121,20 @@ def test_regenerate_fixtures(browser, tmp_path, monkeypatch):
 # --- the pixel check on saved screenshots (no browser) ---------------------------------------
 
 
+# What `check_playback` counts on the saved screenshots, measured with
+#   .venv/bin/python -c "from harness.outputs.snapshot import check_playback as c; \
+#       print(c('tests/data/playback-good.png'))"   (and the two broken ones):
+#   good              reference 990-1000 px / 302 columns, mujoco 639-644 px / 268-270,
+#                     msm 516-530 px / 214-223 (the thinnest: msm in z2, 516 px in 214 columns);
+#                     scene 1473 px
+#   missing entities  reference 27-28 px / 10 columns (tick labels), msm and mujoco 0; scene 0
+#   wrong timeline    reference 71-72 px / 18 columns (labels), msm and mujoco 0
+# The file sizes were 137706, 64613 and 79037 bytes.
+MSM_COLOUR = (255, 127, 14)  # harness.outputs.recording.SOURCE_STYLES["msm"]
+
+
 def test_fixtures_are_small():
+    # A repository-size policy, not a measurement: every fixture under 200 kB.
     for png in (GOOD, MISSING_ENTITIES, WRONG_TIMELINE):
         assert png.stat().st_size < 200_000, png
 
@@ -135,34 +146,45 @@ def test_good_screenshot_passes_with_every_line_in_every_panel():
     for signal in SIGNALS:
         assert set(check.counts[signal]) == set(SOURCES)
         for count in check.counts[signal].values():
-            # Far above the thresholds, so the thresholds are not tuned to the edge.
-            assert count.pixels >= 2 * snapshot.MIN_PIXELS and count.columns >= snapshot.MIN_COLUMNS + 50
-    assert check.scene_pixels >= 2 * snapshot.MIN_SCENE_PIXELS
+            # The thresholds are not tuned to the edge: harness.outputs.snapshot puts MIN_PIXELS
+            # under 0.4x the thinnest line (0.4 x 516 = 206 >= 200 measured) and MIN_COLUMNS well
+            # inside the plot width (1.4 x 150 = 210 <= 214 measured).
+            assert 0.4 * count.pixels >= snapshot.MIN_PIXELS, (signal, count)
+            assert count.columns >= 1.4 * snapshot.MIN_COLUMNS, (signal, count)
+    # Measured 1473 px, 2.9x MIN_SCENE_PIXELS; 2.5x is demanded.
+    assert check.scene_pixels >= 2.5 * snapshot.MIN_SCENE_PIXELS
+
+
+def _assert_every_line_missing(check) -> None:
+    """Every source's line is reported missing in every panel, and not by a hair: what the broken
+    screenshots show (labels) stays 2.5x under MIN_PIXELS (measured at most 72 px against 200)
+    and 8x under MIN_COLUMNS (at most 18 columns against 150)."""
+    assert not check.ok
+    for signal in SIGNALS:
+        for source in SOURCES:
+            assert any(p.startswith(f"panel {signal}: {source} line missing") for p in check.problems)
+            count = check.counts[signal][source]
+            assert 2.5 * count.pixels <= snapshot.MIN_PIXELS and 8 * count.columns <= snapshot.MIN_COLUMNS
 
 
 def test_views_pointing_at_missing_entities_fail_the_check():
     check = check_playback(MISSING_ENTITIES)
-    assert not check.ok
-    for signal in SIGNALS:
-        for source in SOURCES:
-            assert any(p.startswith(f"panel {signal}: {source} line missing") for p in check.problems)
+    _assert_every_line_missing(check)
     assert any("3D panel is empty" in p for p in check.problems)
 
 
 def test_wrong_timeline_leaves_the_signal_panels_empty():
-    check = check_playback(WRONG_TIMELINE)
-    assert not check.ok
-    for signal in SIGNALS:
-        for source in SOURCES:
-            assert any(p.startswith(f"panel {signal}: {source} line missing") for p in check.problems)
+    _assert_every_line_missing(check_playback(WRONG_TIMELINE))
 
 
 def test_a_line_hidden_under_another_fails_the_check():
     # Paint msm's colour out of the good screenshot's z2 panel: as if msm were drawn underneath.
+    # Twice the check's COLOUR_TOLERANCE takes every pixel it counts and the line's anti-aliased
+    # fringe, and stays far from the other sources' colours (>= 215 levels away in some channel).
     image = read_png(GOOD).copy()
     box = snapshot.panel_boxes(image.shape[1], image.shape[0])["z2"]
     region = box.crop(image)
-    near = np.abs(region.astype(int) - (255, 127, 14)).max(axis=2) <= 60
+    near = np.abs(region.astype(int) - MSM_COLOUR).max(axis=2) <= 2 * snapshot.COLOUR_TOLERANCE
     region[near] = (40, 40, 40)
     check = check_playback(image)
     assert [p.split(" (")[0] for p in check.problems] == ["panel z2: msm line missing"]
@@ -171,8 +193,8 @@ def test_a_line_hidden_under_another_fails_the_check():
 def test_a_legend_swatch_alone_is_not_a_line():
     image = np.full((640, 1024, 3), 255, dtype=np.uint8)
     box = snapshot.panel_boxes(1024, 640)["z1"]
-    image[box.y0 + 100 : box.y0 + 108, box.x0 + 20 : box.x0 + 28] = (255, 127, 14)  # 8x8 swatch
-    assert snapshot.colour_count(box.crop(image), (255, 127, 14)).pixels == 64
+    image[box.y0 + 100 : box.y0 + 108, box.x0 + 20 : box.x0 + 28] = MSM_COLOUR  # 8x8 swatch
+    assert snapshot.colour_count(box.crop(image), MSM_COLOUR).pixels == 64
     check = check_playback(image)
     assert any(p.startswith("panel z1: msm line missing") for p in check.problems)
 
@@ -204,26 +226,89 @@ def test_active_timeline_is_read_from_the_time_cursor_not_the_saved_cursors():
 
 
 class _FakePage:
-    def __init__(self, center_text: str):
-        self.center_text = center_text
+    """The part of Playwright's page that `capture` uses: a viewer that starts at once, then
+    shows ``center_text`` and reports ``page_errors`` (as the browser would, on loading)."""
+
+    def __init__(self, center_text: str, page_errors: tuple[str, ...] = ()):
+        self.center_text, self.page_errors, self.handlers = center_text, page_errors, {}
+
+    def on(self, event, handler):
+        self.handlers[event] = handler
+
+    def goto(self, url):
+        for error in self.page_errors:
+            self.handlers["pageerror"](error)
+
+    def is_visible(self, selector):
+        return True
+
+    def evaluate(self, script):
+        if "viewer_state" in script:
+            return []
+        return "typeof window._handle" in script or None
 
     def query_selector(self, selector):
-        return object()
+        return object() if self.center_text else None
 
     def inner_text(self, selector):
         return self.center_text
 
+    def wait_for_timeout(self, milliseconds):
+        pass
+
+    def screenshot(self, path):
+        Path(path).write_bytes(b"png")
+
+
+@pytest.fixture
+def fake_browser(monkeypatch):
+    """`capture` against a fake Playwright and web server: set ``.page``; ``.closed`` says
+    whether the browser was closed."""
+    state = types.SimpleNamespace(page=None, closed=False)
+
+    class Browser:
+        def new_page(self, **options):
+            return state.page
+
+        def close(self):
+            state.closed = True
+
+    @contextlib.contextmanager
+    def sync_playwright():
+        yield types.SimpleNamespace(chromium=types.SimpleNamespace(launch=lambda **options: Browser()))
+
+    @contextlib.contextmanager
+    def web_server(recording, port):
+        yield types.SimpleNamespace(url="http://127.0.0.1:9/")
+
+    fake = types.ModuleType("playwright.sync_api")
+    fake.sync_playwright = sync_playwright
+    monkeypatch.setitem(sys.modules, "playwright.sync_api", fake)
+    monkeypatch.setattr(snapshot, "start_web_server", web_server)
+    monkeypatch.setenv("HARNESS_CHROMIUM", sys.executable)  # any executable: it is not started
+    return state
+
 
 @pytest.mark.parametrize("text", ["Rerun has crashed.\npanicked at re_viewer", "An error occurred during loading: x"])
-def test_crash_page_is_an_error(text):
+def test_crash_page_is_an_error(fake_browser, tmp_path, text):
+    fake_browser.page = _FakePage(text)
     with pytest.raises(SnapshotError, match="crash page"):
-        snapshot._raise_if_broken(_FakePage(text), [])
+        capture(tmp_path / "x.rrd", tmp_path / "x.png", settle=0.0)
+    assert fake_browser.closed
 
 
-def test_page_error_is_an_error():
-    with pytest.raises(SnapshotError, match="page error in the viewer: boom"):
-        snapshot._raise_if_broken(_FakePage(""), ["boom"])
-    snapshot._raise_if_broken(_FakePage("loading…"), [])  # neither: no error
+def test_page_error_is_an_error(fake_browser, tmp_path):
+    fake_browser.page = _FakePage("", ("boom\n    at wasm-function",))
+    with pytest.raises(SnapshotError, match="^page error in the viewer: boom$"):
+        capture(tmp_path / "x.rrd", tmp_path / "x.png", settle=0.0)
+    assert fake_browser.closed
+
+
+def test_a_viewer_that_neither_crashes_nor_errs_is_captured(fake_browser, tmp_path):
+    fake_browser.page = _FakePage("loading…")
+    shot = capture(tmp_path / "x.rrd", tmp_path / "x.png", settle=0.0)
+    assert shot.path.read_bytes() == b"png" and shot.active_timeline is None and shot.failed_requests == ()
+    assert fake_browser.closed
 
 
 def test_without_chromium_snapshot_says_so(monkeypatch, tmp_path):

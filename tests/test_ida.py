@@ -50,7 +50,8 @@ def test_output_times_need_not_start_at_zero(t_eval: np.ndarray) -> None:
     params = OscillatorParams(lam=8.0, alpha1=0.0, alpha2=0.0)
     trajectory = solve_oscillator_ida(params, x0=0.9, v0=0.0, t_eval=t_eval).trajectory
     np.testing.assert_array_equal(trajectory.t, t_eval)
-    # Same bound as the linear test (at most ten periods, default rtol = 1e-11).
+    # Same bound as the linear test (at most ten periods, default rtol = 1e-11): measured 2.2e-9,
+    # 9.8e-11 and 5.6e-10 for these three spans (this test, printing the maxima).
     np.testing.assert_allclose(trajectory["x"], 0.9 * np.cos(t_eval), rtol=0.0, atol=1e-8)
 
 

@@ -41,19 +41,50 @@ def _vanishes(expression) -> bool:
     return sp.simplify(sp.expand_trig(sp.expand(expression))) == 0
 
 
+_numeric = sp.lambdify((lam, a1, a2, b0, psi0, tau), [Z1, Z2, sp.diff(Z1 + Z2, tau), EQ31, EQ32, EQ33])
+
+#: (lam, alpha1, alpha2, b0, psi0) at which the identities are checked in the code too.
+_IDENTITY_SAMPLES = [(8.0, 0.8, 1.4, 0.1, 0.4), (0.1, 1.9, 1.4, 0.5, 1.2), (2.0, 0.3, 0.0, 0.3, -2.5)]
+
+
+def _in_the_code(sample):
+    """The code's MSM solution, its state at tau = 0 by (29)-(30), its (31)-(32), and the
+    transcribed (sympy) x, v by (29)-(30) and z0, v0, T by (31)-(33)."""
+    lam_, a1_, a2_, b0_, psi0_ = sample
+    params, amplitude = OscillatorParams(lam_, a1_, a2_), AmplitudePhase(b0_, psi0_)
+    z1, z2, v, z0, v0, period = _numeric(lam_, a1_, a2_, b0_, psi0_, 0.0)
+    solution = msm.MsmSolution.of(params, amplitude, t_end=1.0)
+    return solution, solution.evaluate([0.0]), msm.initial_state(params, amplitude), (z1 + z2, v, z0, v0, period)
+
+
+def _assert_tau_zero_identity(derivative: int) -> None:
+    """(31) (derivative 0) or (32) (derivative 1) is (29) + (30) or its rate at tau = 0: in the
+    paper, symbolically, and in the code, to a few ulps of the O(1) terms."""
+    printed, signal, index = ((EQ31, "x", 0), (EQ32, "v", 1))[derivative]
+    assert _vanishes(sp.diff(Z1 + Z2, tau, derivative).subs(tau, 0) - printed)
+    for sample in _IDENTITY_SAMPLES:
+        _, at_zero, state, transcribed = _in_the_code(sample)
+        from_29_30, from_31_32 = transcribed[index], transcribed[2 + index]
+        assert from_29_30 == pytest.approx(from_31_32, rel=1e-14)
+        assert (state.z0, state.v0)[index] == pytest.approx(from_31_32, rel=1e-14)
+        assert at_zero[signal][0] == pytest.approx(from_31_32, rel=1e-14)
+
+
 def test_eq31_is_eq29_plus_eq30_at_tau_zero():
-    assert _vanishes((Z1 + Z2).subs(tau, 0) - EQ31)
+    _assert_tau_zero_identity(0)
 
 
 def test_eq32_is_the_time_derivative_of_eq29_plus_eq30_at_tau_zero():
-    assert _vanishes(sp.diff(Z1 + Z2, tau).subs(tau, 0) - EQ32)
+    _assert_tau_zero_identity(1)
 
 
 def test_eq33_is_two_pi_over_gamma():
     assert sp.simplify(EQ33 - 2 * sp.pi / GAMMA) == 0
-
-
-_numeric = sp.lambdify((lam, a1, a2, b0, psi0, tau), [Z1, Z2, sp.diff(Z1 + Z2, tau), EQ31, EQ32, EQ33])
+    for sample in _IDENTITY_SAMPLES:
+        solution, _, _, (*_, period) = _in_the_code(sample)
+        # The code's (33) and its 2 pi / Gamma: two roundings of the same quotient.
+        assert msm.msm_period(OscillatorParams(*sample[:3]), sample[3]) == pytest.approx(period, rel=1e-15)
+        assert solution.period == pytest.approx(period, rel=1e-15)
 
 
 @settings(max_examples=60, deadline=None)
@@ -107,9 +138,10 @@ def test_inverse_map_recovers_amplitude_and_phase():
     for amplitude in (AmplitudePhase(0.5, 0.0), AmplitudePhase(0.3, 1.2), AmplitudePhase(0.2, -2.5)):
         inversion = msm.invert_initial_state(params, msm.initial_state(params, amplitude))
         assert inversion.applicable
-        # Newton to machine precision on a map with O(1) Jacobian.
-        assert inversion.amplitude.b0 == pytest.approx(amplitude.b0, abs=1e-12)
-        assert math.remainder(inversion.amplitude.psi0 - amplitude.psi0, 2 * math.pi) == pytest.approx(0, abs=1e-12)
+        # Newton to machine precision on a map with O(1) Jacobian: measured at most 2.8e-17 (b0)
+        # and 2.2e-16 (psi0) (this test, printing them).
+        assert inversion.amplitude.b0 == pytest.approx(amplitude.b0, abs=1e-14)
+        assert math.remainder(inversion.amplitude.psi0 - amplitude.psi0, 2 * math.pi) == pytest.approx(0, abs=1e-14)
 
 
 def test_inverse_map_reports_the_fold_of_eq31_at_fig2a():

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 from callback_checks import assert_nothing_installed
+from helpers import max_difference, run_mujoco
 
 from harness.solvers.mujoco import callback
 from harness.core.errors import OptionError
 from harness.solvers.mujoco.options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
-from harness.solvers.mujoco.oscillator import build_model, simulate_oscillator
+from harness.solvers.mujoco.oscillator import build_model
 from harness.systems.oscillator.params import OscillatorParams, Scales
 
 FIG2A = (OscillatorParams(lam=8.0, alpha1=0.8, alpha2=1.4), 0.9)
@@ -23,16 +24,9 @@ FIG2B = (OscillatorParams(lam=0.1, alpha1=1.9, alpha2=1.4), 0.55)
 SIGNALS = ("z1", "z2", "x", "v")
 
 
-
-
 def run(case, *, t_end=4 * math.pi, **options):
     params, x0 = case
-    return simulate_oscillator(params.to_physical(), x0=x0, v0=0.0, t_end=t_end, options=MujocoOptions(**options))
-
-
-def max_difference(a, b) -> float:
-    assert a.samples.t.shape == b.samples.t.shape
-    return max(float(np.max(np.abs(a.samples[name] - b.samples[name]))) for name in SIGNALS)
+    return run_mujoco(params, x0, t_end=t_end, **options)
 
 
 GENERIC_XML = """
@@ -92,34 +86,34 @@ def test_native_callback_is_installed_as_a_c_pointer():
 def test_callback_matches_native_polynomial_stiffness(case):
     ours = run(case, stiffness=Stiffness.CALLBACK)
     native = run(case, stiffness=Stiffness.NATIVE_POLYNOMIAL)
-    # Same law, same integrator: only the rounding of k Z + k Lambda Z^3 differs (measured
-    # 2.5e-14 on fig2a over two periods); the brief's bound is 1e-12.
-    assert max_difference(ours, native) <= 1e-12
+    # Same law, same integrator: only the rounding of k Z + k Lambda Z^3 differs: measured
+    # 1.2e-14 (fig2a) and 2.3e-15 (fig2b) over two periods (this test, printing it); 1e-13 is 8x.
+    assert max_difference(ours, native, SIGNALS) <= 1e-13
 
 
 def test_python_callback_matches_native_callback():
     ours = run(FIG2A, stiffness=Stiffness.CALLBACK, t_end=2.0)
     python = run(FIG2A, stiffness=Stiffness.PYTHON_CALLBACK, t_end=2.0)
-    # Same floating-point expression in both, up to evaluation order: rounding only.
-    assert max_difference(ours, python) <= 1e-12
+    # Same floating-point expression in both, up to evaluation order: rounding only, measured
+    # 1.7e-15 (this test, printing it); 2e-14 is 12x.
+    assert max_difference(ours, python, SIGNALS) <= 2e-14
 
 
 def test_run_is_independent_of_physical_units():
-    params, x0 = FIG2B
     canonical = run(FIG2B, t_end=3.0)
-    scaled = simulate_oscillator(
-        params.to_physical(Scales(mass=2.5, length=0.3, stiffness=40.0)), x0=x0, v0=0.0, t_end=3.0, options=MujocoOptions()
-    )
+    scaled = run(FIG2B, t_end=3.0, scales=Scales(mass=2.5, length=0.3, stiffness=40.0))
     assert scaled.h == pytest.approx(canonical.h, rel=1e-12)
-    # The dimensionless problem is identical; unit conversions round at 1e-16 per step.
-    assert max_difference(scaled, canonical) <= 1e-11
+    # The dimensionless problem is identical; unit conversions round at 1e-16 per step: measured
+    # 7.8e-16 (this test, printing it); 1e-14 is 13x.
+    assert max_difference(scaled, canonical, SIGNALS) <= 1e-14
 
 
 def test_energy_is_conserved_and_interpolation_hits_the_samples():
     solution = run(FIG2A)
     energy = solution.samples["energy"]
-    # RK4 at h omega_j = 1 on a conservative system: measured drift 5e-13 over two periods.
-    assert np.ptp(energy) <= 1e-10 * energy[0]
+    # RK4 at h omega_j = 1 on a conservative system: measured drift 9.4e-13 relative over two
+    # periods (this test, printing it); 1e-11 is 11x.
+    assert np.ptp(energy) <= 1e-11 * energy[0]
     resampled = solution.evaluate(solution.samples.t[::97])
     for name in SIGNALS:
         # A Hermite spline passes through its nodes exactly, up to rounding of O(1) values.
@@ -162,12 +156,10 @@ def test_stability_limit_is_where_runs_start_to_diverge(integrator, tmp_path, mo
     # MuJoCo's default handler would log the divergence warning to MUJOCO_LOG.TXT in the
     # working directory; the runs capture warnings instead (callback.captured_warnings).
     monkeypatch.chdir(tmp_path)
-    params, x0 = FIG2A
     limit = STABILITY_LIMIT[integrator] * run(FIG2A, t_end=0.1).h
 
     def diverged(factor: float):
-        options = MujocoOptions(integrator=integrator, dt=factor * limit)
-        return simulate_oscillator(params.to_physical(), x0=x0, v0=0.0, t_end=2.0, options=options, skip_checks=True)
+        return run(FIG2A, t_end=2.0, skip_checks=True, integrator=integrator, dt=factor * limit)
 
     # 10% over the limit the fast mode grows by > 1.3x per step near the turning point,
     # where the run starts (measured blow-up at tau ~ 0.34 for RK4, 0.16 for Euler).
@@ -249,4 +241,4 @@ def test_concurrent_runs_match_serial_runs():
         w.join()
     for alone, together in zip(serial, results):
         # Deterministic arithmetic: a run must not see the other's state.
-        assert max_difference(alone, together) == 0.0
+        assert max_difference(alone, together, SIGNALS) == 0.0

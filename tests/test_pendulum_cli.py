@@ -1,12 +1,10 @@
 """`harness run pendulum`: the bad-input table extended for the pendulum, and the JSON summary."""
 
-import contextlib
-import io
 import json
 
 import pytest
+from helpers import assert_refused_in_one_line
 
-from harness.solvers.mujoco import callback
 from harness.cli import main
 from harness.outputs.recording import read_recording, series_path
 
@@ -37,35 +35,17 @@ BAD_INPUTS = [
 
 @pytest.mark.parametrize(("arguments", "field", "range_token"), BAD_INPUTS)
 def test_bad_pendulum_input_is_refused_in_one_line(arguments, field, range_token, tmp_path, capsys):
-    out = tmp_path / "out"
-    assert main(["run", "pendulum", *arguments, "--out", str(out)]) == 2
-    captured = capsys.readouterr()
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("harness: error: ")
-    assert field in lines[0] and range_token in lines[0], lines[0]
-    assert captured.out == "" and not out.exists()
-    assert callback.installed_callback_count() == 0
+    assert_refused_in_one_line("pendulum", arguments, field, range_token, tmp_path / "out", capsys)
 
 
-@pytest.fixture(scope="module")
-def fig6_summary(tmp_path_factory):
-    out = tmp_path_factory.mktemp("out")
-    stdout, stderr = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        status = main(["run", "pendulum", "--preset", "fig6", "--periods", "2", "--out", str(out), "--json"])
-    assert status == 0
-    return out, json.loads(stdout.getvalue())
-
-
-def test_pendulum_summary_has_the_documented_keys(fig6_summary):
-    out, summary = fig6_summary
+def test_pendulum_summary_has_the_documented_keys(fig6_run):
+    summary = fig6_run.summary
     assert set(summary["params"]) >= {"lam", "alpha1", "alpha2", "w"}
     for motion in ("z", "phi"):
         assert set(summary["period"][motion]) >= {"reference", "msm", "msm_measured", "mujoco"}
     for source in ("msm", "mujoco"):
         assert set(summary["errors"][source]) == {"z1", "z2", "phi"}
-    assert summary["recording"] == str(out / "fig6.rrd")
+    assert summary["recording"] == str(fig6_run.out / "fig6.rrd")
     assert summary["variant"] == "printed" and summary["msm_applicable"] is True
     assert any("w = 0.7" in note for note in summary["notes"])
     assert {"harness", "mujoco", "integrator", "h", "mu", "units"} <= set(summary["provenance"])
@@ -75,9 +55,9 @@ def test_pendulum_summary_has_the_documented_keys(fig6_summary):
     assert summary["errors"]["mujoco"]["phi"] < 1e-3
 
 
-def test_pendulum_recording_reads_back(fig6_summary):
-    out, summary = fig6_summary
-    contents = read_recording(out / "fig6.rrd")
+def test_pendulum_recording_reads_back(fig6_run):
+    summary = fig6_run.summary
+    contents = read_recording(fig6_run.recording)
     _, phi = contents.series[series_path("signals", "phi", "mujoco")]
     _, phi_reference = contents.series[series_path("signals", "phi", "reference")]
     assert max(abs(phi - phi_reference)) == pytest.approx(summary["errors"]["mujoco"]["phi"], rel=1e-12)

@@ -12,7 +12,14 @@ from hypothesis import strategies as st
 
 from harness.solvers.msm import pendulum as pm
 from harness.solvers.msm.continuation import jacobian
-from harness.systems.pendulum.params import PRESETS, PendulumAmplitudes, PendulumParams, swing_frequency_bound
+from harness.systems.pendulum.equations import swing_acceleration
+from harness.systems.pendulum.params import (
+    PRESETS,
+    PendulumAmplitudes,
+    PendulumParams,
+    PendulumState,
+    swing_frequency_bound,
+)
 from harness.solvers.reference.pendulum import solve_pendulum_reference
 
 lam, al1, al2, w, z1r, z2r = sp.symbols("lambda alpha1 alpha2 w z1r z2r", real=True)
@@ -84,17 +91,49 @@ VARIANT_VALUES = {pm.Variant.PRINTED: {k: 2, d: 192}, pm.Variant.CORRECTED: {k: 
 FIG6 = PRESETS["fig6"]
 
 
-# --- 1. identities among the Gammas (ERRATA items 7-9) -------------------------------------
+# --- 1. identities among the Gammas (ERRATA items 7-9), in the paper and in the code ---------
+
+_GAMMAS = sp.lambdify((lam, al1, al2, w, z1r, z2r, a10, a20), [G1, G2, G3, G4, G5, G6])
+#: (params, a10, a20) at which the identities are checked in harness.solvers.msm.pendulum too.
+_GAMMA_SAMPLES = [
+    (FIG6.params, FIG6.initial.a10, FIG6.initial.a20),
+    (PendulumParams(0.5, 1.0, 0.2, 0.9), 0.2, 0.05),
+    (PendulumParams(8.0, 0.0, 1.5, 0.3), 0.1, 0.3),
+]
+
+
+def _gammas(params: PendulumParams, a10_: float, a20_: float) -> tuple[pm.Gammas, list[float]]:
+    """The harness's Gammas and the transcribed ones (sympy, above) at the same point."""
+    values = _GAMMAS(params.lam, params.alpha1, params.alpha2, params.w, *params.static_elongations, a10_, a20_)
+    return pm.Gammas.of(params, a10_, a20_), values
+
+
+def _term(terms, phase: float) -> tuple[float, float, float]:
+    """The (amplitude, frequency, phase) term of a `pm.HarmonicSum` with this phase."""
+    (found,) = [term for term in terms if abs(term[2] - phase) < 1e-12]
+    return found
 
 
 def test_gamma3_is_gamma1():
     """Item 7, confirmed: so Gamma2 + Gamma3 of the mixed terms is exactly Omega_z."""
     assert sp.simplify(G3 - G1) == 0
+    for params, a10_, a20_ in _GAMMA_SAMPLES:
+        gammas, (g1, *_) = _gammas(params, a10_, a20_)
+        # The code's two expressions round differently: a few ulps of Gamma ~ 1.
+        assert gammas.g1 == pytest.approx(g1, rel=1e-15)
+        assert gammas.g3 == pytest.approx(g1, rel=1e-15)
+        assert gammas.mixed == pytest.approx(gammas.longitudinal, rel=1e-15)
 
 
 def test_gamma4_is_minus_twice_the_swing_frequency():
     """Item 8, confirmed: Gamma4 = -2 (Gamma5 + Gamma6) for all amplitudes and parameters."""
     assert sp.simplify(G4 + 2 * OMEGA_PHI) == 0
+    for params, a10_, a20_ in _GAMMA_SAMPLES:
+        gammas, (_, g2, _, g4, g5, g6) = _gammas(params, a10_, a20_)
+        # A few ulps of the largest term of the numerators, 16 w / (8 |4 w^2 - 1|) <= 2.
+        for got, expected in ((gammas.g2, g2), (gammas.g4, g4), (gammas.g5, g5), (gammas.g6, g6)):
+            assert got == pytest.approx(expected, rel=1e-14, abs=1e-15)
+        assert gammas.g4 == pytest.approx(-2.0 * gammas.swing, rel=1e-14)
 
 
 def test_printed_mixed_frequencies_are_omega_z_minus_plus_four_omega_phi():
@@ -105,6 +144,18 @@ def test_printed_mixed_frequencies_are_omega_z_minus_plus_four_omega_phi():
         assert sp.simplify(G2 + G3 + sign * 2 * G4 - (OMEGA_Z - sign * 4 * OMEGA_PHI)) == 0
         assert sp.simplify(G2 + G3 + sign * G4 - (OMEGA_Z - sign * 2 * OMEGA_PHI)) == 0
         assert sp.simplify(G2 + G3 + sign * 2 * G4 - (OMEGA_Z - sign * 2 * OMEGA_PHI)) != 0
+    # The code's mixed terms (found by their phases) carry k = 4 (printed) and 2 (corrected).
+    psi10_, psi20_ = 0.7, -1.2
+    for variant, multiple in ((pm.Variant.PRINTED, 4.0), (pm.Variant.CORRECTED, 2.0)):
+        solution = pm.PendulumMsmSolution.of(
+            FIG6.params, PendulumAmplitudes(0.07, 0.27, psi10_, psi20_), t_end=1.0, variant=variant
+        )
+        omega_z, omega_phi = solution.gammas.longitudinal, solution.gammas.swing
+        for signal in (solution.z1, solution.z2):
+            for sign in (1, -1):
+                _, frequency, _ = _term(signal.terms, psi10_ - sign * 2 * psi20_)
+                # Sums of O(1) Gammas: a few ulps.
+                assert frequency == pytest.approx(omega_z - sign * multiple * omega_phi, rel=1e-14), (variant, sign)
 
 
 def test_the_corrected_denominator_makes_the_two_a20_a10_squared_terms_mirror_images():
@@ -117,6 +168,16 @@ def test_the_corrected_denominator_makes_the_two_a20_a10_squared_terms_mirror_im
     beat_minus = w * DIFFERENCE_COEFFICIENT[0] / (4 * w**2 - 1)
     beat_plus = w * DIFFERENCE_COEFFICIENT[1] / (4 * w**2 - 1)
     assert sp.simplify(beat_plus - beat_minus.subs(w, -w)) == 0
+    # The code's two terms (found by their phases) have the transcribed coefficients.
+    params, a = FIG6.params, PendulumAmplitudes(0.07, 0.27, 0.7, -1.2)
+    values = {lam: params.lam, w: params.w, a10: a.a10, a20: a.a20}
+    for variant, denominator in VARIANT_VALUES.items():
+        phi = pm.PendulumMsmSolution.of(params, a, t_end=1.0, variant=variant).phi
+        plus, _, _ = _term(phi.terms, 2 * a.psi10 + a.psi20)
+        minus, _, _ = _term(phi.terms, -2 * a.psi10 + a.psi20)
+        # Products of a few O(1) factors: a few ulps.
+        assert plus == pytest.approx(float(PLUS_COEFFICIENT.subs(denominator).subs(values)), rel=1e-14)
+        assert minus == pytest.approx(float(MINUS_COEFFICIENT.subs(values)), rel=1e-14)
 
 
 # --- 2. the code evaluates the printed formulas ----------------------------------------------
@@ -181,11 +242,12 @@ def test_inversion_round_trip(variant, amplitudes):
     inversion = pm.invert_initial_state(params, state, variant)
     assert inversion.applicable, inversion.reason
     got = inversion.amplitudes
-    # Newton stops at steps of 1e-15 relative (harness.solvers.msm.continuation); 1e-9 leaves room for the
-    # finite-difference Jacobian's conditioning.
-    assert (got.a10, got.a20) == pytest.approx((amplitudes.a10, amplitudes.a20), abs=1e-9)
+    # Newton stops at steps of 1e-15 relative (harness.solvers.msm.continuation), so the error is
+    # below ~10x that last step: measured at most 1.1e-16 in the amplitudes and 2.2e-16 in the
+    # phases over these cases (this test, printing the maxima).
+    assert (got.a10, got.a20) == pytest.approx((amplitudes.a10, amplitudes.a20), abs=1e-14)
     for phase, expected in ((got.psi10, amplitudes.psi10), (got.psi20, amplitudes.psi20)):
-        assert math.remainder(phase - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-8)
+        assert math.remainder(phase - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-14)
 
 
 def test_jacobian_at_zero_amplitude():
@@ -197,8 +259,9 @@ def test_jacobian_at_zero_amplitude():
     gamma1 = pm.Gammas.of(params, 0.0, 0.0).g1
     for variant in pm.Variant:
         got = jacobian(lambda p: pm.cartesian_state_map(params, p, variant), np.zeros(4))
-        # Central differences of a polynomial map at step 1e-10: truncation ~1e-20, rounding ~1e-16.
-        np.testing.assert_allclose(got, np.diag([c, -gamma1 * c, 1.0, -params.w]), atol=1e-9)
+        # Central differences of a polynomial map at step 1e-10: truncation ~1e-20, rounding
+        # ~1e-16; measured 4.4e-16 (this test, printing it).
+        np.testing.assert_allclose(got, np.diag([c, -gamma1 * c, 1.0, -params.w]), atol=1e-14)
 
 
 @pytest.mark.parametrize("amplitudes", _ROUND_TRIP_AMPLITUDES)
@@ -288,17 +351,40 @@ def test_cubic_springs_leave_a_first_order_error():
     assert slope == pytest.approx(1.0, abs=0.3)
 
 
-def test_gamma1_is_the_first_order_expansion_of_the_linear_frequency():
-    """Item 10: the exact linearised stiffness of the chain, 1 / sum_i (1 / (k_i (1 + 3 alpha_i
-    z_ir^2))), has the square root Gamma1 to first order in alpha, and differs at second order."""
+@pytest.fixture(scope="module")
+def gamma1_expansion():
+    """(first-order, second-order) coefficients in delta of sqrt(exact stiffness) - Gamma1 with
+    alpha_i -> delta alpha_i at fixed z_ir."""
     delta = sp.symbols("delta")
     compliance = lam / ((1 + lam) * (1 + 3 * delta * al1 * z1r**2)) + 1 / ((1 + lam) * (1 + 3 * delta * al2 * z2r**2))
-    stiffness = 1 / compliance
-    exact = sp.series(sp.sqrt(stiffness), delta, 0, 3).removeO()
+    exact = sp.series(sp.sqrt(1 / compliance), delta, 0, 3).removeO()
     gamma1 = G1.subs({al1: delta * al1, al2: delta * al2})
     difference = sp.expand(sp.simplify(exact - gamma1))
-    assert sp.simplify(difference.coeff(delta, 1)) == 0
-    assert sp.simplify(difference.coeff(delta, 2)) != 0
+    return sp.simplify(difference.coeff(delta, 1)), sp.simplify(difference.coeff(delta, 2))
+
+
+@pytest.mark.parametrize(
+    "params",
+    [FIG6.params, PendulumParams(0.5, 1.0, 0.2, 0.9), PendulumParams(2.5, 0.0035, 0.0025, 0.7)],
+    ids=["fig6", "soft", "weak-cubic"],
+)
+def test_gamma1_is_the_first_order_expansion_of_the_linear_frequency(gamma1_expansion, params):
+    """Item 10: the exact linearised stiffness of the chain, 1 / sum_i (1 / (k_i (1 + 3 alpha_i
+    z_ir^2))), has the square root Gamma1 to first order in alpha, and differs at second order;
+    the code's Gamma1 differs from the code's chain by that second-order term."""
+    first_order, second_order = gamma1_expansion
+    assert first_order == 0
+    assert second_order != 0
+    chain = params.chain
+    exact_frequency = math.sqrt(1.0 / chain.compliance(chain.elongations(params.static_force)))
+    difference = exact_frequency - pm.Gammas.of(params, 0.0, 0.0).g1
+    z1r_, z2r_ = params.static_elongations
+    predicted = float(second_order.subs({lam: params.lam, al1: params.alpha1, al2: params.alpha2, z1r: z1r_, z2r: z2r_}))
+    # The series is in 3 alpha_i z_ir^2: the third-order term is that small relative to the
+    # second. Measured |difference / predicted - 1| = 1.6, 1.3 and 1.7 times max_i alpha_i z_ir^2
+    # (fig6, soft, weak-cubic; this test, printing the ratio).
+    small = max(params.alpha1 * z1r_**2, params.alpha2 * z2r_**2)
+    assert difference == pytest.approx(predicted, rel=3.0 * small)
 
 
 # --- 5. applicability --------------------------------------------------------------------------
@@ -332,7 +418,8 @@ def test_fig6_point_of_item_11():
 
 
 def test_trivial_solution_belongs_to_eq_35():
-    """Item 6, confirmed: r = 1 + z1 + z2 = 0 solves (35) (its factor r) but not (34)."""
+    """Item 6, confirmed: r = 1 + z1 + z2 = 0 solves (35) (its factor r) but not (34). The code
+    integrates (35) divided by r, so it must refuse to start at r = 0."""
     z1, z2, zdd, zd, phi_, phid, phidd = sp.symbols("z1 z2 zdd zd phi phid phidd")
     radius = 1 + z1 + z2
     eq34 = (
@@ -346,6 +433,15 @@ def test_trivial_solution_belongs_to_eq_35():
     eq35 = radius * (radius * phidd + 2 * zd * phid + w**2 * sp.sin(phi_))
     assert sp.simplify(eq35.subs(z1, -1 - z2)) == 0
     assert sp.simplify(eq34.subs(z1, -1 - z2)) != 0
+    # The code's swing equation is the other factor of (35): at phidd = swing_acceleration the
+    # bracket vanishes, to the round-off of its O(1) terms (measured 0).
+    params = FIG6.params
+    r_, zd_, phid_, phi0 = 0.8, 0.3, -0.4, 0.5
+    phidd_ = swing_acceleration(r_, zd_, phid_, phi0, params.w**2)
+    bracket = (eq35 / radius).subs({z1: r_ - 1, z2: 0, zd: zd_, phid: phid_, phi_: phi0, w: params.w, phidd: phidd_})
+    assert abs(float(bracket)) <= 1e-15
+    with pytest.raises(ValueError, match="initial radius must be > 0"):
+        solve_pendulum_reference(params, PendulumState(-1.0, 0.0, 0.2, 0.0), t_end=1.0)
 
 
 # --- 6. periods --------------------------------------------------------------------------------

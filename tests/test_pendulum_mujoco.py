@@ -7,15 +7,17 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from scipy import integrate
+from scipy import integrate, optimize
 
 from callback_checks import assert_nothing_installed
+from helpers import max_difference, run_mujoco
 
 from harness.solvers.mujoco import callback
 from harness.core.errors import OptionError
 from harness.solvers.mujoco.options import STABILITY_LIMIT, Integrator, MujocoOptions, SlowStart, Stiffness
 from harness.systems.oscillator.params import Scales
-from harness.solvers.mujoco.pendulum import build_pendulum_model, simulate_pendulum
+from harness.solvers.mujoco.pendulum import build_pendulum_model
+from harness.solvers.reference.pendulum import solve_pendulum_reference
 from harness.systems.pendulum.equations import turning_point
 from harness.systems.pendulum.params import PendulumParams, PendulumState
 
@@ -26,46 +28,66 @@ SWING = 2.0 * math.pi / FIG6.w  # linearised swing period, tau units
 SIGNALS = ("z1", "z2", "phi", "v", "omega")
 
 
-
-
-def run(*, t_end=2 * SWING, params=FIG6, state=STATE, scales=Scales(), **options):
-    return simulate_pendulum(params.to_physical(scales), state=state, t_end=t_end, options=MujocoOptions(**options))
-
-
-def max_difference(a, b, names=SIGNALS) -> float:
-    assert a.samples.t.shape == b.samples.t.shape
-    return max(float(np.max(np.abs(a.samples[name] - b.samples[name]))) for name in names)
+def run(*, t_end=2 * SWING, params=FIG6, state=STATE, **options):
+    return run_mujoco(params, state, t_end=t_end, **options)
 
 
 def massless_reference(params: PendulumParams, state: PendulumState, t_end: float):
-    """``evaluate(t)`` of the massless pendulum: harness.solvers.reference.pendulum if present, else a
-    DOP853 integration of the equations in the chain force F written here."""
-    try:
-        from harness.solvers.reference.pendulum import solve_pendulum_reference
-    except ImportError:
-        pass
-    else:
-        return solve_pendulum_reference(params, state, t_end=t_end).evaluate
+    """``evaluate(t)`` (z1, z2, phi) of the massless pendulum (34)-(36), integrated here without
+    harness code: only the parameters come from ``params``.
 
-    chain, w2 = params.chain, params.w**2
-    static = params.static_elongations
-    s = sum(static)
+    State (r, r', phi, phi') in units of L_s; the massless junction is placed by the force balance
+    c1 f1(Z1) = c2 f2(Z2) with Z1 + Z2 = r - 1 + z1r + z2r (total elongations), solved by Brent's
+    method on the cubic laws f_i(Z) = Z (1 + alpha_i Z^2), c1 = (1 + lam)/lam, c2 = 1 + lam; then
+
+        r'' = r phi'^2 + w^2 cos phi - c2 f2(Z2),    phi'' = -(2 r' phi' + w^2 sin phi) / r,
+
+    by scipy's DOP853 at rtol 1e-12.
+    """
+    lam, alpha1, alpha2, w2 = params.lam, params.alpha1, params.alpha2, params.w**2
+    c1, c2 = (1.0 + lam) / lam, 1.0 + lam
+
+    def force1(z):
+        return c1 * z * (1.0 + alpha1 * z * z)
+
+    def force2(z):
+        return c2 * z * (1.0 + alpha2 * z * z)
+
+    def root(g, lo, hi):
+        return optimize.brentq(g, lo, hi, xtol=1e-16, rtol=4 * np.finfo(float).eps) if hi > lo else lo
+
+    # Static elongations, (38) with item 4: each spring carries the weight, c_i f_i(z_ir) = w^2;
+    # f_i(z) >= z puts the root in [0, w^2 / c_i].
+    z1r = root(lambda z: force1(z) - w2, 0.0, w2 / c1)
+    z2r = root(lambda z: force2(z) - w2, 0.0, w2 / c2)
+
+    def split(r):
+        total = r - 1.0 + z1r + z2r
+        # c1 f1(Z1) - c2 f2(total - Z1) increases with Z1 and changes sign on [0, total].
+        big_z1 = root(lambda z: force1(z) - force2(total - z), min(0.0, total), max(0.0, total))
+        return big_z1, total - big_z1
 
     def rhs(_t, y):
-        force, v, phi, omega = y
-        z = chain.elongations(force)
-        r = 1.0 + sum(z) - s
-        return [v / chain.compliance(z), r * omega**2 + w2 * math.cos(phi) - force, omega, -(2 * v * omega + w2 * math.sin(phi)) / r]
+        r, v, phi, omega = y
+        _, big_z2 = split(r)
+        return [v, r * omega**2 + w2 * math.cos(phi) - force2(big_z2), omega, -(2.0 * v * omega + w2 * math.sin(phi)) / r]
 
-    y0 = [chain.force_at(s + state.z0), state.v0, state.phi0, state.omega0]
+    y0 = [1.0 + state.z0, state.v0, state.phi0, state.omega0]
     sol = integrate.solve_ivp(rhs, (0.0, t_end), y0, method="DOP853", rtol=1e-12, atol=1e-13, dense_output=True)
+    assert sol.success, sol.message
 
     def evaluate(t):
-        force, _, phi, _ = sol.sol(t)
-        z = chain.elongations(force)
-        return {"z1": z[0] - static[0], "z2": z[1] - static[1], "phi": phi}
+        r, _, phi, _ = sol.sol(t)
+        z1 = np.array([split(radius)[0] for radius in r]) - z1r
+        return {"z1": z1, "z2": r - 1.0 - z1, "phi": phi}
 
     return evaluate
+
+
+@pytest.fixture(scope="module")
+def massless():
+    """The massless pendulum from STATE over two swings (`massless_reference`)."""
+    return massless_reference(FIG6, STATE, 2 * SWING)
 
 
 def test_model_geometry_gravity_and_masses():
@@ -103,8 +125,8 @@ def test_callback_matches_native_polynomial_stiffness():
     ours = run(t_end=3 * SWING, stiffness=Stiffness.CALLBACK)
     native = run(t_end=3 * SWING, stiffness=Stiffness.NATIVE_POLYNOMIAL)
     # Same law, only the rounding of k Z + k Lambda Z^3 (Z = qpos + Z_r vs qpos - springref)
-    # differs: measured 8e-16 over 4 swings; the brief's bound is 1e-12.
-    assert max_difference(ours, native) <= 1e-12
+    # differs: measured 6.4e-16 over 3 swings (this test, printing it); 1e-14 is 16x.
+    assert max_difference(ours, native, SIGNALS) <= 1e-14
     assert ours.diverged_at is None and ours.steps > 5000
 
 
@@ -145,53 +167,68 @@ def test_hermite_rates_are_the_derivatives_of_the_samples():
     solution = run(t_end=2 * SWING, state=SPIN)
     h, samples = solution.h, solution.samples
     # Fourth-order central differences (error O(h^4) ~ 1e-10 here) of the sampled signals
-    # against the model's exact rates: measured <= 1e-10, v 2.4e-9 (spring 2's force carries
-    # the unresolved 1e-9 fast mode). The junction's share of the hinge's angular momentum
-    # alone changes omega' by ~1e-6, so a missing term shows.
-    tolerances = {"z": 1e-9, "phi": 1e-9, "v": 1e-7, "omega": 1e-8}
+    # against the model's exact rates: measured 1.6e-11 (z), 3.8e-11 (phi), 9.7e-11 (omega) and
+    # 2.4e-9 (v: spring 2's force carries the unresolved 1e-9 fast mode) (this test, printing
+    # the maxima); each bound is ~10x its measurement. The junction's share of the hinge's
+    # angular momentum alone changes omega' by ~1e-6, so a missing term shows.
+    tolerances = {"z": 2e-10, "phi": 4e-10, "v": 3e-8, "omega": 1e-9}
     for name, tolerance in tolerances.items():
         y = samples[name]
         derivative = (-y[4:] + 8 * y[3:-1] - 8 * y[1:-3] + y[:-4]) / (12 * h)
         assert np.max(np.abs(derivative - solution.rates[name][2:-2])) <= tolerance, name
 
 
-def test_error_against_the_massless_pendulum_is_linear_in_mu():
+def test_the_independent_massless_pendulum_agrees_with_the_reference(massless):
+    # The yardstick of the next test, checked once: two DOP853 runs at rtol 1e-12 of the same
+    # equations in different coordinates ((r, r', phi, phi') with a Brent split here, the chain
+    # force F in harness.solvers.reference.pendulum). Measured 1.5e-12 (z1), 6.9e-13 (z2), 1.1e-12
+    # (phi) over two swings (this test, printing the maxima); 2e-11 is 13x the largest.
+    t = np.linspace(0.0, 2 * SWING, 1501)
+    ours, reference = massless(t), solve_pendulum_reference(FIG6, STATE, t_end=2 * SWING).evaluate(t)
+    for name in ("z1", "z2", "phi"):
+        assert np.max(np.abs(ours[name] - reference[name])) <= 2e-11, name
+
+
+def test_error_against_the_massless_pendulum_is_linear_in_mu(massless):
     t_end = 2 * SWING
-    reference = massless_reference(FIG6, STATE, t_end)
     mus = np.array([1e-2, 1e-3, 1e-4])
     errors = []
     for mu in mus:
         solution = run(t_end=t_end, mu=mu)
         t = np.linspace(0.0, solution.t_end, 1501)
-        ours, ref = solution.evaluate(t), reference(t)
+        ours, ref = solution.evaluate(t), massless(t)
         errors.append(max(float(np.max(np.abs(ours[n] - ref[n]))) for n in ("z1", "z2", "phi")))
     slope = np.polyfit(np.log(mus), np.log(errors), 1)[0]
-    # The junction's inertia perturbs the slow motion by O(mu) (measured errors 6.1e-3,
-    # 6.1e-4, 6.1e-5; slope 0.9999). RK4 error (h^4 ~ mu^2) and the O(mu^2) fast mode stay
-    # below it; the brief's band is 1 +- 0.1.
-    assert abs(slope - 1.0) <= 0.1, (slope, errors)
-    assert errors[-1] < 1e-3
+    # The junction's inertia perturbs the slow motion by O(mu): measured errors 6.062e-3,
+    # 6.066e-4, 6.066e-5, slope 0.99985 (this test, printing them). RK4 error (h^4 ~ mu^2), the
+    # O(mu^2) fast mode and the O(mu^2) term of the perturbation change the errors by a relative
+    # O(mu) <= 1e-2, so the slope is within 1e-2 of 1 (measured 1.5e-4 off). The yardstick's own
+    # error (1.5e-12, test above) is 4e7 times below the smallest error.
+    assert abs(slope - 1.0) <= 1e-2, (slope, errors)
+    assert errors[-1] <= 1e-4  # measured 6.07e-5
 
 
 def test_energy_is_conserved_and_interpolation_hits_the_samples():
     solution = run(t_end=4 * SWING)
     energy = solution.samples["energy"]
     # RK4 at h omega_j = 1 on a conservative model, energy computed with every inertia the
-    # model has: measured drift 1.3e-13 (|E| = 0.33) over 4 swings.
-    assert np.ptp(energy) <= 1e-10 * abs(energy[0])
+    # model has: measured drift 3.9e-13 relative (|E| = 0.33) over 4 swings (this test, printing
+    # it); 4e-12 is 10x.
+    assert np.ptp(energy) <= 4e-12 * abs(energy[0])
     resampled = solution.evaluate(solution.samples.t[::97])
     for name in (*SIGNALS, "z"):
         # A Hermite spline passes through its nodes exactly, up to rounding of O(1) values.
         np.testing.assert_allclose(resampled[name], solution.samples[name][::97], rtol=0, atol=1e-14)
     # Between nodes the Hermite rates must be the model's: midpoints of the slow signals agree
-    # with a run of half the step to O(h^4) (measured <= 1.1e-11, v the largest); a wrong rate
+    # with a run of half the step to O(h^4) (measured 6.1e-13 (z), 6.6e-14 (phi), 1.1e-11 (v),
+    # 1.6e-13 (omega), this test printing the maxima; 1e-10 is 9x the largest); a wrong rate
     # would leave O(h^2) ~ 1e-5. z1 and z2 alone also carry the O(mu^2) fast mode (~1e-9 at
     # h omega_j = 1, unresolved by the spline), so they are checked through z = z1 + z2.
     fine = run(t_end=1.0, dt=0.5 * solution.h)
     mid = fine.samples.t[1:-1:2]
     coarse = solution.evaluate(mid)
     for name in ("z", "phi", "v", "omega"):
-        assert np.max(np.abs(coarse[name] - fine.samples[name][1:-1:2])) <= 1e-9, name
+        assert np.max(np.abs(coarse[name] - fine.samples[name][1:-1:2])) <= 1e-10, name
     assert solution.source == "mujoco" and solution.diverged_at is None
 
 
@@ -201,8 +238,8 @@ def test_run_is_independent_of_physical_units():
     assert scaled.h == pytest.approx(canonical.h, rel=1e-12)
     # Same dimensionless problem; unit conversions round at 1e-16 per step, and the bodies'
     # tiny hinge inertia (floored at 1e-13 kg m^2) differs by ~1e-12 m L_s^2 between units:
-    # measured 2.5e-13.
-    assert max_difference(scaled, canonical) <= 1e-11
+    # measured 2.5e-13 (this test, printing it); 3e-12 is 12x.
+    assert max_difference(scaled, canonical, SIGNALS) <= 3e-12
 
 
 def test_turning_point_bounds_the_chain_force():
@@ -222,8 +259,7 @@ def test_dt_over_the_limit_diverges_and_is_detected(tmp_path, monkeypatch):
     limit = run(t_end=0.1).stability_limit
 
     def attempt(factor):
-        options = MujocoOptions(dt=factor * limit)
-        return simulate_pendulum(FIG6.to_physical(), state=STATE, t_end=5.0, options=options, skip_checks=True)
+        return run(t_end=5.0, skip_checks=True, dt=factor * limit)
 
     # The oscillator's RK4 limit holds here too (the junction mode is the same): 10% over it the
     # run blows up (measured at tau = 0.55), 2% under it stays bounded.

@@ -22,6 +22,7 @@ from harness.solvers.reference.pendulum import (
     solve_pendulum_reference,
 )
 from harness.core.springs import CubicSpring, SeriesChain
+from harness.systems.pendulum.equations import reduced_rhs
 
 FIG6 = PRESETS["fig6"].params
 FIG6_STATE = PendulumState(z0=0.2, v0=0.0, phi0=0.27, omega0=0.0)
@@ -157,6 +158,34 @@ def test_eqs_34_to_36_are_the_lagrangian_equations_with_eq38_corrected(lagrangia
     assert sp.expand(lagrange["radial"] - eq34 - (c2 * f2r - w2)) == 0
     assert sp.simplify(lagrange["balance"] - balance_from_36 - (c1 * f1r - c2 * f2r)) == 0
 
+    # The code's right-hand side (harness.systems.pendulum.equations.reduced_rhs, which the
+    # reference integrates, in the state (F, r', phi, phi')) is the Lagrangian's: at sample
+    # states, with the code's static elongations and its split of F, the junction's equation
+    # holds and r'', phi'' agree, to the round-off of O(1) terms: measured at most 1.7e-16
+    # (this test, printing the differences); 2e-15 is 12x.
+    z1r, z2r = FIG6.static_elongations
+    rhs = reduced_rhs(FIG6.chain, FIG6.w, 1.0)
+    for force, v, phi, omega in [(0.62, 0.1, 0.3, -0.2), (0.31, -0.25, 1.1, 0.5)]:
+        total1, total2 = FIG6.chain.elongations(force)
+        values = {
+            s["ke"]: 1.0, s["om"]: 1.0, s["Ls"]: 1.0, s["lam"]: FIG6.lam, s["w"]: FIG6.w,
+            s["a1"]: FIG6.alpha1, s["a2"]: FIG6.alpha2, s["z1r"]: z1r, s["z2r"]: z2r,
+            s["z1"]: total1 - z1r, s["z2"]: total2 - z2r, s["z1d"]: v, s["z2d"]: 0.0,
+            s["phi"]: phi, s["phid"]: omega,
+        }
+        _, rate, _, swing_rate = rhs(0.0, np.array([force, v, phi, omega]))
+        assert abs(float(lagrange["balance"].subs(values))) <= 2e-15
+        # Radial: r'' = z1'' + z2'' (put in z1dd); both equations are linear in the acceleration.
+        radial = _linear_root(lagrange["radial"].subs({**values, s["z2dd"]: 0}), s["z1dd"])
+        assert radial == pytest.approx(rate, abs=2e-15)
+        assert _linear_root(lagrange["swing"].subs(values), s["phidd"]) == pytest.approx(swing_rate, abs=2e-15)
+
+
+def _linear_root(expression, symbol) -> float:
+    """The root of an expression linear in ``symbol`` with every other symbol given a number."""
+    at0, at1 = float(expression.subs(symbol, 0)), float(expression.subs(symbol, 1))
+    return at0 / (at0 - at1)
+
 
 def test_eq38_as_printed_leaves_the_static_point_out_of_equilibrium(lagrangian):
     s, lagrange = lagrangian
@@ -172,6 +201,12 @@ def test_eq38_as_printed_leaves_the_static_point_out_of_equilibrium(lagrangian):
     # alpha1 - alpha2 = 0.1 at Fig. 6: the junction is out of balance by 5.4e-3 k_e L_s.
     assert abs(float(balance.subs(at_fig6))) > 1e-3
     assert sp.simplify(balance.subs({s["a1"]: s["a2"]})) == 0
+    # The code's static point is the corrected one: there the Lagrangian's junction and radial
+    # equations hold at rest, to the round-off of the O(w^2) weight: measured 2.2e-16 and 1.7e-16
+    # (this test, printing them); 2e-15 is 9x.
+    at_rest = {**rest, **at_fig6, s["lam"]: FIG6.lam, s["w"]: FIG6.w, s["ke"]: 1, s["om"]: 1, s["Ls"]: 1}
+    assert abs(float(lagrange["balance"].subs(at_rest))) <= 2e-15
+    assert abs(float(lagrange["radial"].subs(at_rest))) <= 2e-15
 
 
 # --- 2. invariants ---------------------------------------------------------------------------
@@ -182,11 +217,13 @@ def test_energy_is_conserved_and_the_junction_balanced_over_ten_swings(state):
     solution = solve_pendulum_reference(FIG6, state, t_end=_swing_periods(FIG6, 10))
     t = np.linspace(0.0, solution.t_end, 20001)
     trajectory = solution.evaluate(t)
-    # Measured: fig6 ~6e-16, large ~2e-12 (DOP853 at rtol 1e-12 with the step cap).
-    assert np.max(np.abs(trajectory["energy"] - trajectory["energy"][0])) <= 1e-10
-    # Exact by construction (both springs evaluated at one F): round-off, measured ~1e-15.
-    assert np.max(solution.junction_residual(t)) <= 1e-12
-    assert trajectory["z"][0] == pytest.approx(state.z0, abs=1e-14)
+    # DOP853 at rtol 1e-12 with the step cap: measured 4.4e-16 (fig6) and 2.0e-12 (large) (this
+    # test, printing the maxima); 2e-11 is 10x the larger.
+    assert np.max(np.abs(trajectory["energy"] - trajectory["energy"][0])) <= 2e-11
+    # Exact by construction (both springs evaluated at one F): round-off, measured 5.6e-16 and
+    # 1.3e-15; 2e-14 is 15x. The start splits z0 to round-off (measured 5.6e-17 and 0).
+    assert np.max(solution.junction_residual(t)) <= 2e-14
+    assert trajectory["z"][0] == pytest.approx(state.z0, abs=1e-15)
     assert trajectory["phi"][0] == state.phi0
 
 
@@ -233,11 +270,12 @@ def test_natural_length_unit_gives_the_same_motion_scaled():
     x1, v, phi, omega = dense(t)
     ours = reference.evaluate(t)
     q = unit.ratio
-    # Two DOP853 runs at rtol 1e-12 over 5 swings: measured 1.3e-12; 1e-9 is the acceptance bound.
-    assert np.max(np.abs((x1 - unit.static_elongations[0]) / q - ours["z1"])) <= 1e-9
-    assert np.max(np.abs(v / q - ours["v"])) <= 1e-9
-    assert np.max(np.abs(phi - ours["phi"])) <= 1e-9
-    assert np.max(np.abs(omega - ours["omega"])) <= 1e-9
+    # Two DOP853 runs at rtol 1e-12 over 5 swings: measured 9.1e-13 (z1), 7.4e-13 (v), 1.2e-12
+    # (phi), 1.3e-12 (omega) (this test, printing the maxima); 1.5e-11 is 12x the largest.
+    assert np.max(np.abs((x1 - unit.static_elongations[0]) / q - ours["z1"])) <= 1.5e-11
+    assert np.max(np.abs(v / q - ours["v"])) <= 1.5e-11
+    assert np.max(np.abs(phi - ours["phi"])) <= 1.5e-11
+    assert np.max(np.abs(omega - ours["omega"])) <= 1.5e-11
 
 
 @pytest.mark.parametrize("w", [0.3, 0.7, 1.0])
@@ -286,8 +324,9 @@ LINEAR = PendulumParams(lam=2.5, alpha1=0.0, alpha2=0.0, w=0.7)
 def test_purely_radial_motion_of_linear_springs_is_harmonic_with_frequency_one():
     # phi = 0 stays 0, and at alpha = 0 X(F) = F: r'' = -(r - 1) exactly, at any amplitude.
     solution = solve_pendulum_reference(LINEAR, PendulumState(0.3, 0.1, 0.0, 0.0), t_end=20 * math.pi)
-    # Measured 4e-16 relative: DOP853's error is far below the 1e-10 bound.
-    assert measured_period(solution, "z") == pytest.approx(2.0 * math.pi, rel=1e-10)
+    # Measured 3.3e-16 relative (this test, printing it): DOP853's phase error at rtol 1e-12 and
+    # the crossing interpolation are at round-off here; 1e-14 is 30x.
+    assert measured_period(solution, "z") == pytest.approx(2.0 * math.pi, rel=1e-14)
 
 
 def _deviations(states, index, limit):
@@ -361,9 +400,10 @@ def test_si_integration_matches_the_dimensionless_reference():
     ours = reference.evaluate(omega * t)
     z1r = physical.static_elongations[0]
     z1 = np.array([split(r - physical.L10 - physical.L20)[0] for r in radius])
-    # Two DOP853 runs at rtol 1e-12 over 3 swings: measured 2.5e-12; 1e-8 is the acceptance bound.
-    assert np.max(np.abs(radius / length - ours["r"])) <= 1e-8
-    assert np.max(np.abs((z1 - z1r) / length - ours["z1"])) <= 1e-8
-    assert np.max(np.abs(rate / (length * omega) - ours["v"])) <= 1e-8
-    assert np.max(np.abs(phi - ours["phi"])) <= 1e-8
-    assert np.max(np.abs(phi_rate / omega - ours["omega"])) <= 1e-8
+    # Two DOP853 runs at rtol 1e-12 over 3 swings: measured 1.9e-12 (r), 1.3e-12 (z1), 1.3e-12
+    # (v), 2.5e-12 (phi), 1.1e-12 (omega) (this test, printing the maxima); 3e-11 is 12x the largest.
+    assert np.max(np.abs(radius / length - ours["r"])) <= 3e-11
+    assert np.max(np.abs((z1 - z1r) / length - ours["z1"])) <= 3e-11
+    assert np.max(np.abs(rate / (length * omega) - ours["v"])) <= 3e-11
+    assert np.max(np.abs(phi - ours["phi"])) <= 3e-11
+    assert np.max(np.abs(phi_rate / omega - ours["omega"])) <= 3e-11

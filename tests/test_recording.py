@@ -2,66 +2,34 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rerun as rr
 
-from harness.outputs import recording, scenes
-from harness.outputs.scenes import OscillatorScene
+from helpers import (
+    RECORDING_SIGNALS as SIGNALS,
+    RECORDING_SOURCES as SOURCES,
+    errors_against_reference,
+    synthetic_trajectories,
+    write_synthetic_recording,
+)
+
 from harness.core.errors import RecordingError
 from harness.core.trajectory import Trajectory
-
-N = 2000
-SIGNALS = ("z1", "z2", "x")
-SOURCES = ("reference", "msm", "mujoco")
-
-
-def _trajectories() -> dict[str, Trajectory]:
-    # Irrational grid spacing, so the tau round trip is not exact by luck.
-    t = np.linspace(0.0, 20.0 * np.pi, N)
-    out = {}
-    for k, source in enumerate(SOURCES):
-        z1 = 0.1 * np.sin(t) + k * 1e-6
-        z2 = 0.05 * np.cos(1.3 * t) - k * 1e-6
-        out[source] = Trajectory(source, t, {"z1": z1, "z2": z2, "x": z1 + z2})
-    return out
-
-
-def _errors(trajectories: dict[str, Trajectory]) -> dict[str, Trajectory]:
-    reference = trajectories["reference"]
-    return {
-        source: Trajectory(source, reference.t, {s: trajectory[s] - reference[s] for s in SIGNALS})
-        for source, trajectory in trajectories.items()
-        if source != "reference"
-    }
-
-
-def _write(path: Path, trajectories: dict[str, Trajectory] | None = None) -> Path:
-    trajectories = trajectories or _trajectories()
-    return recording.write_recording(
-        path,
-        title="test",
-        trajectories=trajectories,
-        errors=_errors(trajectories),
-        scene=OscillatorScene(rest_lengths=(0.4, 0.6)),
-        summary_markdown="# Summary\n\n| a | b |\n|---|---|\n| 1 | 2 |\n",
-        signals=SIGNALS,
-    )
+from harness.outputs import recording, scenes
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory) -> tuple[Path, recording.RecordingContents]:
-    path = _write(tmp_path_factory.mktemp("rec") / "run.rrd")
-    return path, recording.read_recording(path)
+def written(synthetic_recording) -> tuple[Path, recording.RecordingContents]:
+    return synthetic_recording, recording.read_recording(synthetic_recording)
 
 
 def test_values_read_back_equal_values_logged(written):
     _, contents = written
-    trajectories = _trajectories()
-    errors = _errors(trajectories)
+    trajectories = synthetic_trajectories()
+    errors = errors_against_reference(trajectories)
     expected = {
         **{recording.series_path("signals", s, k): trajectories[k] for k in SOURCES for s in SIGNALS},
         **{recording.series_path("errors", s, k): errors[k] for k in errors for s in SIGNALS},
@@ -93,7 +61,7 @@ def test_file_is_complete_when_write_returns(tmp_path, monkeypatch):
             alive.append(self)
 
     monkeypatch.setattr(rr, "RecordingStream", KeptAlive)
-    path = _write(tmp_path / "run.rrd")
+    path = write_synthetic_recording(tmp_path / "run.rrd")
     assert alive
     # read_recording opens the file through its footer manifest (RrdReader.store()).
     assert recording.read_recording(path).series
@@ -171,26 +139,26 @@ def test_failure_while_writing_leaves_no_file(tmp_path, monkeypatch):
     # Fails after the series and scene are already in the temporary file.
     monkeypatch.setattr(recording, "log_summary", fail)
     with pytest.raises(RuntimeError, match="disk full"):
-        _write(path)
+        write_synthetic_recording(path)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_failure_while_writing_keeps_previous_file(tmp_path, monkeypatch):
-    path = _write(tmp_path / "run.rrd")
+    path = write_synthetic_recording(tmp_path / "run.rrd")
     before = path.read_bytes()
     monkeypatch.setattr(recording, "log_summary", lambda *a, **k: 1 / 0)
     with pytest.raises(ZeroDivisionError):
-        _write(path)
+        write_synthetic_recording(path)
     assert path.read_bytes() == before
     assert list(tmp_path.iterdir()) == [path]
 
 
 def test_sources_off_the_common_grid_are_rejected(tmp_path):
-    trajectories = _trajectories()
+    trajectories = synthetic_trajectories()
     shifted = trajectories["msm"]
     trajectories["msm"] = Trajectory("msm", shifted.t + 1e-3, shifted.signals)
     with pytest.raises(ValueError, match="common time grid"):
-        _write(tmp_path / "run.rrd", trajectories)
+        write_synthetic_recording(tmp_path / "run.rrd", trajectories)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -214,7 +182,7 @@ def test_scene_is_decimated():
 def test_recording_gets_the_mode_of_a_new_file(tmp_path):
     import os
 
-    path = _write(tmp_path / "mode.rrd")
+    path = write_synthetic_recording(tmp_path / "mode.rrd")
     umask = os.umask(0)
     os.umask(umask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~umask

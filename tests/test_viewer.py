@@ -14,7 +14,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from harness.outputs import viewer
@@ -25,33 +24,6 @@ pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="need
 
 REPO = Path(__file__).resolve().parents[1]
 LISTEN = "0A"
-
-
-@pytest.fixture(scope="module")
-def small_recording(tmp_path_factory) -> Path:
-    from harness.outputs import recording
-    from harness.outputs.scenes import OscillatorScene
-    from harness.core.trajectory import Trajectory
-
-    t = np.linspace(0.0, 10.0, 200)
-    trajectories = {
-        source: Trajectory(source, t, {"z1": a * np.sin(t), "z2": a * np.cos(t), "x": a * (np.sin(t) + np.cos(t))})
-        for source, a in (("reference", 0.1), ("msm", 0.1001), ("mujoco", 0.0999))
-    }
-    errors = {
-        source: Trajectory(source, t, {s: traj[s] - trajectories["reference"][s] for s in ("z1", "z2", "x")})
-        for source, traj in trajectories.items()
-        if source != "reference"
-    }
-    return recording.write_recording(
-        tmp_path_factory.mktemp("viewer") / "small.rrd",
-        title="small",
-        trajectories=trajectories,
-        errors=errors,
-        scene=OscillatorScene(rest_lengths=(0.5, 0.5)),
-        summary_markdown="# small",
-        signals=("z1", "z2", "x"),
-    )
 
 
 # --- /proc helpers ----------------------------------------------------------------------------
@@ -154,9 +126,9 @@ def _start_view(recording: Path, port: int) -> tuple[subprocess.Popen, str]:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
-def test_view_web_binds_loopback_only_and_stops_cleanly(small_recording, sig):
+def test_view_web_binds_loopback_only_and_stops_cleanly(synthetic_recording, sig):
     port = viewer.free_port_pair()
-    process, first = _start_view(small_recording, port)
+    process, first = _start_view(synthetic_recording, port)
     try:
         assert first.strip() == f"web viewer: {viewer.viewer_url(port, port + 1)}"
         second = process.stdout.readline()
@@ -173,20 +145,20 @@ def test_view_web_binds_loopback_only_and_stops_cleanly(small_recording, sig):
     assert _listening(port) == [] and _listening(port + 1) == []
 
 
-def test_killed_view_leaves_no_server(small_recording):
+def test_killed_view_leaves_no_server(synthetic_recording):
     # SIGKILL gives harness no chance to clean up: the server must die with its parent.
     port = viewer.free_port_pair()
-    process, _ = _start_view(small_recording, port)
+    process, _ = _start_view(synthetic_recording, port)
     spawned = _descendants(process.pid)
     process.kill()
     process.wait(timeout=10)
     assert _wait_gone(spawned) == []
 
 
-def test_server_serves_the_recording_and_the_viewer(small_recording):
+def test_server_serves_the_recording_and_the_viewer(synthetic_recording):
     import urllib.request
 
-    with viewer.start_web_server(small_recording, port=viewer.free_port_pair()) as server:
+    with viewer.start_web_server(synthetic_recording, port=viewer.free_port_pair()) as server:
         with urllib.request.urlopen(f"http://127.0.0.1:{server.http_port}/", timeout=5) as response:
             assert b"the_canvas_id" in response.read()
         with urllib.request.urlopen(f"http://127.0.0.1:{server.http_port}/re_viewer_bg.wasm", timeout=5) as response:
@@ -196,13 +168,13 @@ def test_server_serves_the_recording_and_the_viewer(small_recording):
 
 
 @pytest.mark.parametrize("taken", [0, 1], ids=["web-port", "data-port"])
-def test_port_in_use_is_one_line_and_starts_nothing(small_recording, capsys, taken):
+def test_port_in_use_is_one_line_and_starts_nothing(synthetic_recording, capsys, taken):
     port = viewer.free_port_pair()
     with socket.socket() as holder:
         holder.bind(("127.0.0.1", port + taken))
         holder.listen()
         before = set(_children(os.getpid()))
-        assert main(["view", str(small_recording), "--web", "--port", str(port)]) == 2
+        assert main(["view", str(synthetic_recording), "--web", "--port", str(port)]) == 2
         assert set(_children(os.getpid())) == before
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("harness: error: ")
@@ -216,43 +188,43 @@ def _fake_rerun(tmp_path: Path, body: str) -> Path:
     return fake
 
 
-def test_rerun_exiting_early_is_one_line_and_leaves_nothing(small_recording, tmp_path, monkeypatch, capsys):
+def test_rerun_exiting_early_is_one_line_and_leaves_nothing(synthetic_recording, tmp_path, monkeypatch, capsys):
     fake = _fake_rerun(
         tmp_path,
         'echo "\033[2m2026-01-01T00:00:00Z\033[0m \033[33m WARN\033[0m rerun::commands::entrypoint: '
         'Address already in use (os error 98)" >&2\nexit 1\n',
     )
     monkeypatch.setenv("RERUN_CLI_PATH", str(fake))
-    assert main(["view", str(small_recording), "--web", "--port", str(viewer.free_port_pair())]) == 2
+    assert main(["view", str(synthetic_recording), "--web", "--port", str(viewer.free_port_pair())]) == 2
     err = capsys.readouterr().err
     assert err == "harness: error: rerun exited with status 1 while starting: Address already in use (os error 98)\n"
     assert [pid for pid in _children(os.getpid()) if _alive(pid)] == []
 
 
-def test_rerun_never_ready_is_stopped_with_everything_it_started(small_recording, tmp_path, monkeypatch):
+def test_rerun_never_ready_is_stopped_with_everything_it_started(synthetic_recording, tmp_path, monkeypatch):
     # A rerun that starts a helper and never listens: after the timeout both are gone.
     fake = _fake_rerun(tmp_path, "sleep 300 &\nsleep 300\n")
     monkeypatch.setenv("RERUN_CLI_PATH", str(fake))
     started = time.monotonic()
     with pytest.raises(ViewerError, match=r"did not serve ports \d+ and \d+ within 1 s"):
-        viewer.start_web_server(small_recording, port=viewer.free_port_pair(), timeout=1.0)
+        viewer.start_web_server(synthetic_recording, port=viewer.free_port_pair(), timeout=1.0)
     assert time.monotonic() - started < 8
     leftovers = [pid for pid in _descendants(os.getpid()) if _alive(pid)]
     assert leftovers == []
 
 
 @pytest.mark.parametrize("port", [80, 65535, 0, -1])
-def test_bad_port_is_an_option_error(small_recording, capsys, port):
-    assert main(["view", str(small_recording), "--web", "--port", str(port)]) == 2
+def test_bad_port_is_an_option_error(synthetic_recording, capsys, port):
+    assert main(["view", str(synthetic_recording), "--web", "--port", str(port)]) == 2
     assert capsys.readouterr().err.startswith("harness: error: --port must be in [1024, 65534]")
     with pytest.raises(OptionError):
-        viewer.start_web_server(small_recording, port=port)
+        viewer.start_web_server(synthetic_recording, port=port)
 
 
-def test_viewer_command_runs_the_executable_on_loopback(small_recording):
-    command = viewer.viewer_command(small_recording, web=True, port=9090)
+def test_viewer_command_runs_the_executable_on_loopback(synthetic_recording):
+    command = viewer.viewer_command(synthetic_recording, web=True, port=9090)
     assert Path(command[0]).name.startswith("rerun") and Path(command[0]).is_file()
     assert command[1:] == [
-        str(small_recording), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", "9090", "--port", "9091",
+        str(synthetic_recording), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", "9090", "--port", "9091",
     ]
     assert viewer.viewer_url(9090, 9091) == "http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9091%2Fproxy"
