@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import signal
 import sys
 import tempfile
 from collections.abc import Callable
@@ -13,10 +15,24 @@ from harness.core.errors import HarnessInputError, OptionError
 from harness.core.version import __version__
 from harness.solvers.msm.oscillator import MsmOrder
 from harness.solvers.msm.pendulum import Variant
-from harness.solvers.mujoco.options import Integrator
+from harness.solvers.mujoco.options import Integrator, MujocoOptions
 from harness.systems.registry import OSCILLATOR, PENDULUM
 
+EXIT_FAILURE = 1
 EXIT_INPUT_ERROR = 2
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
+EXIT_INTERRUPTED = 128 + signal.SIGINT
+EXIT_TERMINATED = 128 + signal.SIGTERM
+#: A plain file name: the output name of --name.
+OUTPUT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is, so that every ``finally`` cleans up as for Ctrl-C."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated
 
 #: What ``harness --help`` tells a user (the module docstring above is for developers).
 DESCRIPTION = """\
@@ -116,9 +132,36 @@ def _parser() -> argparse.ArgumentParser:
         add_arguments(parser_)
         parser_.add_argument("--mu", type=float, default=1e-4, help="junction mass / body mass (default 1e-4)")
         parser_.add_argument("--periods", type=float, default=10.0, help="run length in periods (default 10)")
-        parser_.add_argument("--integrator", choices=[i.value for i in Integrator], default=Integrator.RK4.value)
+        parser_.add_argument(
+            "--integrator",
+            choices=[i.value for i in Integrator],
+            default=Integrator.RK4.value,
+            help="rk4 (default), euler or implicitfast. MuJoCo's implicit integrators leave the callback's "
+            "spring forces out of their Jacobian, so euler and implicitfast give identical results here, and "
+            "their x error is timestep error (first order in h: reduce --dt), not the junction-mass error",
+        )
         parser_.add_argument("--dt", type=float, default=None, help="MuJoCo step in tau units (default 1/omega_j,max)")
+        parser_.add_argument(
+            "--max-steps",
+            dest="max_steps",
+            type=int,
+            default=MujocoOptions.max_steps,
+            help=f"refuse a run estimated above this many MuJoCo steps (default {MujocoOptions.max_steps:.0e})",
+        )
         parser_.add_argument("--out", type=Path, default=Path("harness-out"), help="output directory (default ./harness-out)")
+        parser_.add_argument(
+            "--name",
+            default=None,
+            help="output name (default: the preset's, plus a hash of the case where it differs from the preset)",
+        )
+        parser_.add_argument("--force", action="store_true", help="let --name replace the output of a different case")
+        parser_.add_argument(
+            "--export",
+            action="append",
+            default=[],
+            choices=["csv", "npz"],
+            help="also write each source's signals and errors on the recording's grid (repeatable)",
+        )
         parser_.add_argument("--json", action="store_true", help="JSON summary on stdout, table on stderr")
 
     view = commands.add_parser("view", help="open a recording in the rerun viewer")
@@ -148,11 +191,52 @@ def _check_output_directory(out: Path) -> None:
         ) from None
 
 
+def _check_output_files(paths: list[Path]) -> None:
+    for path in paths:
+        if path.is_dir():
+            raise OptionError(f"--out must not hold a directory where an output goes, got {str(path)!r} (a directory)")
+
+
+def _check_name_is_free(path: Path, case_hash: str, *, force: bool) -> None:
+    """Refuse to let --name replace the output of a different case, unless --force."""
+    if force or not path.exists():
+        return
+    from harness.core.errors import RecordingError
+    from harness.outputs.recording import read_recording
+
+    try:
+        held = read_recording(path).case_hash
+    except RecordingError:
+        held = None
+    if held != case_hash:
+        raise OptionError(
+            f"--name must not name the output of a different case, got {path.stem!r} ({str(path)!r} holds "
+            f"{'another case' if held else 'no harness case'}); choose another --name or pass --force"
+        )
+
+
+def _progress_bar():
+    """A tqdm bar on stderr for MuJoCo's steps, shown only on a terminal and after 2 s."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=None, file=sys.stderr, unit="step", desc="MuJoCo", delay=2.0, disable=not sys.stderr.isatty())
+
+    def update(done: int, total: int) -> None:
+        if bar.total != total:
+            bar.total = total
+        bar.update(done - bar.n)
+
+    return bar, update
+
+
 def _run(args: argparse.Namespace) -> int:
+    from harness.outputs.export import ExportFormat, export_paths
     from harness.outputs.registry import write_outputs
     from harness.outputs.summaries.common import text_table, to_json
-    from harness.runs.api import execute, prepare
+    from harness.runs.api import case_hash, execute, output_name, prepare
 
+    if args.name is not None and not OUTPUT_NAME.match(args.name):
+        raise OptionError(f"--name must be a plain file name (letters, digits, _ . + -), got {args.name!r}")
     choices = {name: getattr(args, name) for name in SYSTEM_ARGUMENTS[args.system][2]}
     target = args.preset or args.system
     prepared = prepare(
@@ -162,18 +246,31 @@ def _run(args: argparse.Namespace) -> int:
         mu=args.mu,
         integrator=args.integrator,
         dt=args.dt,
+        max_steps=args.max_steps,
         **choices,
     )
     _check_output_directory(args.out)
-    run = execute(prepared)
+    name = args.name or output_name(prepared)
+    path = args.out / f"{name}.rrd"
+    exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
+    sources = ("reference", "msm", "mujoco")
+    _check_output_files([path, *(p for fmt in exports for p in export_paths(args.out, name, sources, fmt))])
+    identity = case_hash(prepared)
+    if args.name is not None:
+        _check_name_is_free(path, identity, force=args.force)
+    bar, update = _progress_bar()
+    try:
+        run = execute(prepared, progress=update)
+    finally:
+        bar.close()
     args.out.mkdir(parents=True, exist_ok=True)
-    name = prepared.scaled.case.name
-    summary = write_outputs(run, args.out / f"{name}.rrd", title=name)
+    summary = write_outputs(run, path, title=name, case_hash=identity, exports=exports)
     if args.json:
         print(text_table(summary), file=sys.stderr)
         print(to_json(summary))
     else:
         print(text_table(summary))
+    sys.stdout.flush()
     return 0
 
 
@@ -189,7 +286,29 @@ def _bench(args: argparse.Namespace) -> int:
     return bench_main(as_json=args.json)
 
 
+def _one_line(message: str) -> None:
+    sys.stderr.write(f"harness: {message}\n")
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command; every failure is one line on stderr and an exit status.
+
+    0 success; 1 a failure during the run (a full disk, an internal error); 2 bad input,
+    refused before computing wherever it can be known then; 130 SIGINT; 143 SIGTERM; 141 a
+    closed stdout (as ``harness run ... | head``), quietly.
+    """
+    try:
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread: leave the process's handlers alone
+        previous = None
+    try:
+        return _dispatch(argv)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _dispatch(argv: list[str] | None) -> int:
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exit_:  # usage errors (already reported in one line) and --help
@@ -197,8 +316,28 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"run": _run, "view": _view, "bench": _bench}[args.command](args)
     except HarnessInputError as error:
-        sys.stderr.write(f"harness: error: {error}\n")
+        _one_line(f"error: {error}")
         return EXIT_INPUT_ERROR
+    except KeyboardInterrupt:
+        _one_line("interrupted")
+        return EXIT_INTERRUPTED
+    except Terminated:
+        _one_line("terminated")
+        return EXIT_TERMINATED
+    except BrokenPipeError:
+        # The reader went away: say nothing more, and let no later flush fail at exit.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    except OSError as error:
+        where = f" {error.filename}" if error.filename else ""
+        _one_line(f"error: cannot write{where}: {error.strerror or error}")
+        return EXIT_FAILURE
+    except Exception as error:  # a bug: one line, and the traceback on request
+        if os.environ.get("HARNESS_DEBUG"):
+            raise
+        _one_line(f"error: internal error: {type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''} "
+                  "(HARNESS_DEBUG=1 shows the traceback)")
+        return EXIT_FAILURE
 
 
 if __name__ == "__main__":

@@ -89,7 +89,9 @@ def run_preset(system: str, preset: str, out: Path, *, periods: float = 2) -> Cl
         status = main(argv)
     assert status == 0, stderr.getvalue()
     # stdout holds only the JSON; the table goes to stderr.
-    return CliRun(out, json.loads(stdout.getvalue()), stderr.getvalue(), out / f"{preset}.rrd")
+    summary = json.loads(stdout.getvalue())
+    # Not the preset's defaults (--periods), so the name carries the case hash.
+    return CliRun(out, summary, stderr.getvalue(), Path(summary["recording"]))
 
 
 def assert_refused_in_one_line(system: str, arguments: Sequence[str], field: str, range_token: str, out: Path, capsys):

@@ -37,8 +37,8 @@ BAD_INPUTS = [
     (["--set", "z0=0", "--set", "v0=0"], "z0 and v0", "not both be 0"),
     (["--set", "b0=0"], "b0", "> 0"),
     (["--set", "b0=-0.1"], "b0", "> 0"),
-    (["--periods", "0"], "periods", "(0, 10000]"),
-    (["--periods", "-3"], "periods", "(0, 10000]"),
+    (["--periods", "0"], "periods", "[1, 10000]"),
+    (["--periods", "-3"], "periods", "[1, 10000]"),
     (["--preset", "fig9"], "--preset", "choose from"),
     (["--integrator", "leapfrog"], "--integrator", "choose from"),
 ]

@@ -1,6 +1,7 @@
 """`harness run oscillator` end to end: JSON summary, recording read back, no callback left."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +22,9 @@ def test_json_summary_has_the_documented_keys_and_sane_values(fig2b_run):
     for key in ("waveform_errors", "msm_applicable", "msm_reason", "fast_mode_amplitude", "flags", "provenance"):
         assert key in summary
     assert {"harness", "mujoco", "numpy", "scipy", "integrator", "h", "mu", "units"} <= set(summary["provenance"])
-    assert summary["recording"] == str(out / "fig2b.rrd")
+    recording = Path(summary["recording"])
+    # --periods 2 is not the preset's 10: the name is the preset's plus 8 hex digits of the case.
+    assert recording.parent == out and recording.name.startswith("fig2b-") and len(recording.stem) == len("fig2b") + 9
     # The reference period is the quadrature's to 1e-10 (tests/test_reference.py).
     assert summary["period"]["reference"] == pytest.approx(summary["period"]["exact"], rel=1e-10)
     # Fig. 2(b) at mu = 1e-4: junction-inertia error ~4e-6 over 2 periods; 1e-4 is far above it
@@ -36,11 +39,16 @@ def test_recording_reads_back_what_the_run_computed(fig2b_run):
     contents = read_recording(fig2b_run.recording)
     t, x_mujoco = contents.series[series_path("signals", "x", "mujoco")]
     _, x_reference = contents.series[series_path("signals", "x", "reference")]
-    _, error = contents.series[series_path("errors", "x", "mujoco")]
-    np.testing.assert_array_equal(error, x_mujoco - x_reference)
-    assert t[0] == 0.0 and np.all(np.diff(t) > 0)
+    _, log_error = contents.series[series_path("errors", "x", "mujoco")]
+    # The display grid: uniform up to the 1 ns rounding of the duration timeline.
+    assert t[0] == 0.0 and np.ptp(np.diff(t)) <= 2e-9
+    assert len(t) == 200 * summary["periods"] + 1
     assert "fig2b" in contents.markdown
-    assert np.max(np.abs(error)) == pytest.approx(summary["errors"]["mujoco"]["x"], rel=1e-12)
+    # The error panel draws log10 of the largest |error| per bin over every MuJoCo step, so its
+    # peak is the run's full-resolution error (measured: equal to 3e-16 relative)...
+    assert 10.0 ** np.max(log_error) == pytest.approx(summary["errors"]["mujoco"]["x"], rel=1e-12)
+    # ... and it lies above the error between the drawn signals at every display point.
+    assert np.all(10.0 ** log_error >= np.abs(x_mujoco - x_reference) * (1 - 1e-12))
 
 
 def test_no_callback_is_left_installed_after_runs_and_refusals(tmp_path, capsys):

@@ -1,6 +1,7 @@
 """`harness run pendulum`: the bad-input table extended for the pendulum, and the JSON summary."""
 
 import json
+from pathlib import Path
 
 import pytest
 from helpers import assert_refused_in_one_line
@@ -29,7 +30,7 @@ BAD_INPUTS = [
     (["--variant", "fixed"], "--variant", "choose from"),
     (["--mu", "0"], "mu", "(0, 1)"),
     (["--dt", "1"], "dt", "stability limit"),
-    (["--periods", "0"], "periods", "(0, 10000]"),
+    (["--periods", "0"], "periods", "[1, 10000]"),
 ]
 
 
@@ -45,7 +46,9 @@ def test_pendulum_summary_has_the_documented_keys(fig6_run):
         assert set(summary["period"][motion]) >= {"reference", "msm", "msm_measured", "mujoco"}
     for source in ("msm", "mujoco"):
         assert set(summary["errors"][source]) == {"z1", "z2", "phi"}
-    assert summary["recording"] == str(fig6_run.out / "fig6.rrd")
+    recording = Path(summary["recording"])
+    # --periods 2 is not the preset's 10: the name is the preset's plus 8 hex digits of the case.
+    assert recording.parent == fig6_run.out and recording.name.startswith("fig6-") and len(recording.stem) == len("fig6") + 9
     assert summary["variant"] == "printed" and summary["msm_applicable"] is True
     assert any("w = 0.7" in note for note in summary["notes"])
     assert {"harness", "mujoco", "integrator", "h", "mu", "units"} <= set(summary["provenance"])
@@ -60,7 +63,11 @@ def test_pendulum_recording_reads_back(fig6_run):
     contents = read_recording(fig6_run.recording)
     _, phi = contents.series[series_path("signals", "phi", "mujoco")]
     _, phi_reference = contents.series[series_path("signals", "phi", "reference")]
-    assert max(abs(phi - phi_reference)) == pytest.approx(summary["errors"]["mujoco"]["phi"], rel=1e-12)
+    _, log_error = contents.series[series_path("errors", "phi", "mujoco")]
+    # The error panel's peak is the full-resolution error (measured: equal to 4e-16 relative);
+    # the signals themselves are drawn on the display grid, between the MuJoCo steps.
+    assert 10.0 ** max(log_error) == pytest.approx(summary["errors"]["mujoco"]["phi"], rel=1e-12)
+    assert max(abs(phi - phi_reference)) <= summary["errors"]["mujoco"]["phi"] * (1 + 1e-12)
     assert {"/scene/pivot", "/scene/body", "/scene/spring1"} <= set(contents.entity_paths)
 
 

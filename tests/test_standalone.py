@@ -156,8 +156,8 @@ def test_bench_command_prints_the_units(as_json, monkeypatch, capsys):
         ("oscillator", ["--mu", "-1e-4"], "mu must be in (0, 1)"),
         ("pendulum", ["--mu", "-1E-4"], "mu must be in (0, 1)"),
         ("oscillator", ["--dt", "-1e-3"], "dt must be in (0, "),
-        ("oscillator", ["--periods", "-5"], "periods must be in (0, 10000]"),
-        ("oscillator", ["--periods", "-2.5e1"], "periods must be in (0, 10000]"),
+        ("oscillator", ["--periods", "-5"], "periods must be in [1, 10000]"),
+        ("oscillator", ["--periods", "-2.5e1"], "periods must be in [1, 10000]"),
         ("oscillator", ["--set", "lam=-1"], "lam must be > 0"),
     ],
 )

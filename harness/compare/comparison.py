@@ -70,7 +70,8 @@ def compare(
     grid : ndarray
         The common times.
     first_period : float
-        Length of the window of the first-period errors.
+        Length of the window of the first-period errors, and the expected period of
+        ``position`` (it sets the crossing scan, `harness.compare.metrics.upward_crossings`).
     signals : sequence of str
         The signals compared (oscillator: z1, z2, x).
     energy : callable
@@ -90,7 +91,7 @@ def compare(
         metrics[solution.source] = SourceMetrics(
             errors=max_abs_difference(on_grid, reference_on_grid, signals),
             first_period_errors=max_abs_difference(on_grid, reference_on_grid, signals, t_max=first_period),
-            period=measured_period(solution, position),
+            period=measured_period(solution, position, period=first_period),
             amplitude=float(np.max(np.abs(on_grid[position]))),
             energy_drift=float(np.max(np.abs(e - e[0]))),
         )

@@ -11,6 +11,7 @@ class FlagKind(enum.Enum):
     NEGATIVE_SPRING_LENGTH = "negative_spring_length"
     MSM_NOT_APPLICABLE = "msm_not_applicable"
     MSM_POOR = "msm_poor"
+    MSM_OUT_OF_VALIDITY = "msm_out_of_validity"
     MUJOCO_DIVERGED = "mujoco_diverged"
 
 

@@ -20,15 +20,23 @@ SCAN_POINTS_PER_UNIT_TIME = 32
 MEAN_POINTS_PER_UNIT_TIME = 64
 
 
-def upward_crossings(solution: Solution, signal: str, *, level: float = 0.0, t_start: float = 0.0) -> np.ndarray:
+#: Bracketing points per expected period at least, when the motion is faster than tau ~ 1.
+SCAN_POINTS_PER_PERIOD = 64
+
+
+def upward_crossings(
+    solution: Solution, signal: str, *, level: float = 0.0, t_start: float = 0.0, period: float | None = None
+) -> np.ndarray:
     """Times in [t_start, t_end] at which ``signal`` crosses ``level`` upwards.
 
     Sign changes are bracketed on a grid of `SCAN_POINTS_PER_UNIT_TIME` points per unit of
-    tau (the motion has periods of order 2 pi) and located to machine precision by Brent's
-    method on the solution's dense form.
+    tau (the motions have periods of order 2 pi), or `SCAN_POINTS_PER_PERIOD` per ``period``
+    where that is denser (a large-amplitude hardening oscillator can be 500 times faster), and
+    located to machine precision by Brent's method on the solution's dense form.
     """
     t_end = solution.t_end
-    grid = np.linspace(t_start, t_end, max(3, int(np.ceil((t_end - t_start) * SCAN_POINTS_PER_UNIT_TIME)) + 1))
+    density = SCAN_POINTS_PER_UNIT_TIME if period is None else max(SCAN_POINTS_PER_UNIT_TIME, SCAN_POINTS_PER_PERIOD / period)
+    grid = np.linspace(t_start, t_end, max(3, int(np.ceil((t_end - t_start) * density)) + 1))
     values = solution.evaluate(grid)[signal] - level
     indices = np.flatnonzero((values[:-1] < 0.0) & (values[1:] >= 0.0))
 
@@ -40,9 +48,12 @@ def upward_crossings(solution: Solution, signal: str, *, level: float = 0.0, t_s
     )
 
 
-def measured_period(solution: Solution, signal: str = "x", *, level: float = 0.0) -> float:
-    """Mean interval between upward crossings of ``level``; NaN if fewer than two."""
-    crossings = upward_crossings(solution, signal, level=level)
+def measured_period(solution: Solution, signal: str = "x", *, level: float = 0.0, period: float | None = None) -> float:
+    """Mean interval between upward crossings of ``level``; NaN if fewer than two.
+
+    ``period``, the expected period, sets the bracketing density (`upward_crossings`).
+    """
+    crossings = upward_crossings(solution, signal, level=level, period=period)
     if crossings.size < 2:
         return float("nan")
     return float((crossings[-1] - crossings[0]) / (crossings.size - 1))
@@ -82,3 +93,43 @@ def difference(a: Trajectory, b: Trajectory, signals) -> Trajectory:
     if not np.array_equal(a.t, b.t):
         raise ValueError("trajectories must share one time grid")
     return Trajectory(a.source, a.t, {name: a[name] - b[name] for name in signals})
+
+
+#: Floor of the drawn log10 |error|: below double-precision round-off of order-one signals.
+LOG_ERROR_FLOOR = 1e-16
+
+
+def binned_log_error(
+    full: Trajectory, grid: np.ndarray, at_grid: Trajectory, signals, *, floor: float = LOG_ERROR_FLOOR
+) -> Trajectory:
+    """log10 of the largest |error| in each bin of ``grid``, floored at ``floor``.
+
+    Bin k holds the times closer to grid[k] than to its neighbours. Its value is the maximum of
+    |``full``| over the full-resolution samples in the bin and of |``at_grid``| at grid[k], so a
+    sign change inside a bin never dives to -inf and no peak between grid points is lost.
+
+    Parameters
+    ----------
+    full : Trajectory
+        The error at full resolution (e.g. every MuJoCo step).
+    grid : ndarray
+        The increasing display grid.
+    at_grid : Trajectory
+        The same error evaluated on ``grid``.
+    signals : sequence of str
+    floor : float
+    """
+    grid = np.asarray(grid, dtype=float)
+    edges = 0.5 * (grid[1:] + grid[:-1])
+    starts = np.searchsorted(full.t, np.concatenate([[-np.inf], edges]), side="left")
+    counts = np.diff(np.append(starts, full.t.size))
+    signals_out = {}
+    for name in signals:
+        magnitude = np.abs(full[name])
+        binned = np.zeros(grid.size)
+        occupied = counts > 0
+        if magnitude.size:
+            binned[occupied] = np.maximum.reduceat(magnitude, starts[occupied])
+        largest = np.maximum(binned, np.abs(at_grid[name]))
+        signals_out[name] = np.log10(np.maximum(largest, floor))
+    return Trajectory(at_grid.source, grid, signals_out)

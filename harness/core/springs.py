@@ -168,7 +168,10 @@ class SeriesChain:
         Newton on the monotone map F -> x(F), started from the linear guess
         F = x / sum(1/c_i), kept inside a bracket that shrinks every step (bisection where
         Newton would leave it). For hardening laws x(F) is concave for F > 0, so Newton
-        converges monotonically from the linear guess and the bracket never acts.
+        converges monotonically from the linear guess and the bracket never acts. It stops
+        where the residual is at the round-off of summing the elongations, or where the
+        bracket has closed, or Newton's step shrunk, to a few ulp of F: then F is as exact as
+        floats allow (stiff chains, e.g. lam = 1e4 or alpha = 1e8, never reach the first test).
         """
         target = np.asarray(x, dtype=float)
         force = target / sum(1.0 / c for c in self.stiffnesses)
@@ -177,7 +180,8 @@ class SeriesChain:
             hi = np.where(short, 2.0 * hi, hi)
         while np.any(long := self.displacement(lo) > target):
             lo = np.where(long, 2.0 * lo, lo)
-        for _ in range(100):
+        # Bisection alone halves the bracket: 2200 halvings span every float64 exponent.
+        for _ in range(2200):
             z = self.elongations(force)
             residual = sum(z) - target
             hi = np.where(residual > 0.0, force, hi)
@@ -185,8 +189,10 @@ class SeriesChain:
             step = residual / self.compliance(z)
             candidate = force - step
             candidate = np.where((candidate < lo) | (candidate > hi), 0.5 * (lo + hi), candidate)
-            # Converged when the residual is at the round-off of summing the elongations.
-            done = np.abs(residual) <= 8.0 * np.finfo(float).eps * np.abs(target)
+            closed = hi - lo <= 4.0 * np.spacing(np.maximum(np.abs(lo), np.abs(hi)))
+            # Newton's step below a few ulp of F: F is as exact as the elongations' round-off allows.
+            settled = np.abs(step) <= 4.0 * np.spacing(np.abs(force))
+            done = (np.abs(residual) <= 8.0 * np.finfo(float).eps * np.abs(target)) | closed | settled
             force = np.where(done, force, candidate)
             if np.all(done):
                 return force if force.ndim else float(force)

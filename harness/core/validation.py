@@ -24,11 +24,19 @@ def require_finite_fields(instance, names) -> None:
         object.__setattr__(instance, name, require_finite(name, getattr(instance, name)))
 
 
+#: The shortest run: one period. Below it there is no first-period window and no period to
+#: measure, and the energy drift and amplitude of a fraction of a swing say nothing.
+MIN_PERIODS = 1.0
+MAX_PERIODS = 1e4
+
+
 def require_run_length(periods: float) -> float:
-    """A run's length in periods: in (0, 10000]."""
+    """A run's length in periods: in [`MIN_PERIODS`, `MAX_PERIODS`]."""
     number = require_finite("periods", periods, OptionError)
-    if not 0.0 < number <= 1e4:
-        raise OptionError(f"periods must be in (0, 10000], got {periods!r}")
+    if not MIN_PERIODS <= number <= MAX_PERIODS:
+        raise OptionError(
+            f"periods must be in [1, 10000] (shorter than one period there is nothing to measure), got {periods!r}"
+        )
     return number
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import secrets
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -36,9 +35,14 @@ from rerun.error_utils import RerunWarning
 
 from harness.core.errors import RecordingError
 from harness.core.trajectory import Trajectory
+from harness.outputs.files import write_atomically
 from harness.outputs.scenes import TIMELINE, Scene, log_scene, tau_column
 
 APPLICATION_ID = "harness"
+#: Title of an error panel: what it draws (see `harness.compare.metrics.binned_log_error`).
+ERROR_TITLE = "log10 |{signal} - ref|, max per bin"
+#: Where a recording names the case it holds (`write_recording`'s ``case_hash``).
+CASE_PATH = "/case"
 REFERENCE = "reference"
 SUMMARY_PATH = "/summary"
 
@@ -87,6 +91,10 @@ class RecordingContents:
         Entity-path expressions in the contents of those views.
     blueprint_timeline : str or None
         Timeline the blueprint's time panel opens on.
+    view_names : tuple of str
+        Titles of the views of the embedded blueprint.
+    case_hash : str or None
+        The hash of the case the recording holds, if it was written with one.
     """
 
     series: Mapping[str, tuple[np.ndarray, np.ndarray]]
@@ -96,6 +104,8 @@ class RecordingContents:
     view_origins: tuple[str, ...]
     view_contents: tuple[str, ...]
     blueprint_timeline: str | None
+    view_names: tuple[str, ...] = ()
+    case_hash: str | None = None
 
 
 def series_path(root: str, signal: str, source: str) -> str:
@@ -113,11 +123,13 @@ def write_recording(
     scene: Scene,
     summary_markdown: str,
     signals: Sequence[str],
+    case_hash: str | None = None,
 ) -> Path:
     """Write a complete recording (series, errors, 3D scene, summary, blueprint) to ``path``.
 
-    The file appears only once it is complete, footer included: it is written to a temporary
-    file in the same directory and renamed into place.
+    The recording is built in memory and written from Python (`write_atomically`): rerun's own
+    file sink writes from native code and only logs a full disk, so a failed write would pass
+    unnoticed and leave a truncated file. The file appears only once it is complete.
 
     Parameters
     ----------
@@ -128,7 +140,8 @@ def write_recording(
     trajectories : mapping of str to Trajectory
         Source name -> trajectory, all on one common time grid.
     errors : mapping of str to Trajectory
-        Source name -> (source - reference) on the same grid.
+        Source name -> what its error panels draw, on the same grid (the runs log
+        log10 |source - reference|, `harness.compare.metrics.binned_log_error`).
     scene : Scene
         Geometry of the 3D view; animated with the reference trajectory if present, otherwise
         with the first one.
@@ -136,44 +149,48 @@ def write_recording(
         Markdown text of the summary panel.
     signals : sequence of str
         Signals plotted, one panel each (and one error panel each).
+    case_hash : str or None
+        The hash of the case and options the recording holds (`CASE_PATH`), so that an output
+        name already used by another case can be told apart.
 
     Returns
     -------
     Path
         ``path``.
+
+    Raises
+    ------
+    OSError
+        The file could not be written (nothing is left behind).
     """
     path = Path(path)
     _check_common_grid([*trajectories.values(), *errors.values()], signals)
     scene_source = REFERENCE if REFERENCE in trajectories else next(iter(trajectories))
-
-    # Created like any new file (mode 0666 less the umask; mkstemp's would be 0600), exclusively.
-    tmp = path.parent / f".{path.name}.{secrets.token_hex(8)}.partial"
-    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     rec = rr.RecordingStream(APPLICATION_ID)
+    stream = rec.binary_stream()
     try:
         # rr.log would otherwise index data by wall-clock log_time, and the viewer could open
         # on that timeline instead of tau.
         rec.set_log_time_enabled(False)
         rec.set_log_tick_enabled(False)
-        rec.save(tmp)
         rec.send_recording_name(title)
         series_paths = log_series(rec, trajectories, signals)
         error_paths = log_errors(rec, errors, signals)
         scene_paths = log_scene(rec, scene, trajectories[scene_source])
         summary_path = log_summary(rec, summary_markdown)
+        if case_hash is not None:
+            rec.log(CASE_PATH, rr.AnyValues(case_hash=case_hash), static=True)
+        t = trajectories[scene_source].t
         # make_active: a blueprint cached by the viewer for this application id must not win.
         rec.send_blueprint(
-            build_blueprint(series_paths, error_paths, scene_paths, summary_path),
+            build_blueprint(series_paths, error_paths, scene_paths, summary_path, t_range=(float(t[0]), float(t[-1]))),
             make_active=True,
             make_default=True,
         )
-        # Writes the footer; without it the file is a footerless "legacy" rrd.
+    finally:
+        # Writes the footer; without it the bytes are a footerless "legacy" rrd.
         rec.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
+    write_atomically(path, stream.read(flush=True) or b"")
     return path
 
 
@@ -255,24 +272,36 @@ def build_blueprint(
     error_paths: Mapping[str, Sequence[str]],
     scene_paths: Sequence[str],
     summary_path: str,
+    *,
+    t_range: tuple[float, float],
 ) -> rrb.Blueprint:
     """The layout: signals | errors | (3D scene over summary), opening on timeline tau.
 
-    Every view lists its entities explicitly, so it shows exactly what was logged.
+    Every view lists its entities explicitly, so it shows exactly what was logged, and shows
+    the whole run ``t_range`` when opened (not a window around the time cursor). The titles say
+    how tau is drawn: on a duration timeline, as seconds.
     """
+    whole_run = rr.VisibleTimeRange(
+        TIMELINE,
+        start=rr.TimeRangeBoundary.absolute(seconds=t_range[0]),
+        end=rr.TimeRangeBoundary.absolute(seconds=t_range[1]),
+    )
 
-    def plots(paths: Mapping[str, Sequence[str]], label: str) -> list[rrb.TimeSeriesView]:
+    def plots(paths: Mapping[str, Sequence[str]], title: str) -> list[rrb.TimeSeriesView]:
         return [
             rrb.TimeSeriesView(
-                origin=_signal_root(entities[0]), contents=list(entities), name=f"{label}{signal}"
+                origin=_signal_root(entities[0]),
+                contents=list(entities),
+                name=title.format(signal=signal),
+                time_ranges=whole_run,
             )
             for signal, entities in paths.items()
         ]
 
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(*plots(series_paths, "")),
-            rrb.Vertical(*plots(error_paths, "error ")),
+            rrb.Vertical(*plots(series_paths, "{signal} (tau shown as s)")),
+            rrb.Vertical(*plots(error_paths, ERROR_TITLE)),
             rrb.Vertical(
                 rrb.Spatial3DView(origin=scene_paths[0], contents=list(scene_paths), name="scene"),
                 rrb.TextDocumentView(origin=summary_path, contents=[summary_path], name="summary"),
@@ -316,8 +345,11 @@ def read_recording(path: str | os.PathLike[str]) -> RecordingContents:
     times: dict[str, list[np.ndarray]] = {}
     values: dict[str, list[np.ndarray]] = {}
     markdown = None
+    case_hash = None
     for chunk in chunks:
         batch = chunk.to_record_batch()
+        if chunk.entity_path == CASE_PATH and "case_hash" in batch.schema.names:
+            case_hash = batch.column("case_hash").to_pylist()[-1][0]
         if "Scalars:scalars" in batch.schema.names and TIMELINE in batch.schema.names:
             tau = batch.column(TIMELINE).cast(pa.int64()).to_numpy() / 1e9
             times.setdefault(chunk.entity_path, []).append(tau)
@@ -349,6 +381,8 @@ def read_recording(path: str | os.PathLike[str]) -> RecordingContents:
         blueprint_timeline=next(
             iter(_blueprint_strings(blueprint_chunks, "TimePanelBlueprint:timeline")), None
         ),
+        view_names=tuple(_blueprint_strings(blueprint_chunks, "ViewBlueprint:display_name")),
+        case_hash=case_hash,
     )
 
 

@@ -6,7 +6,7 @@ The summary and scene modules are imported when used: rerun costs about half a s
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -14,6 +14,7 @@ from harness.outputs.summaries.common import Summary
 from harness.runs.base import Run
 
 if TYPE_CHECKING:
+    from harness.outputs.export import ExportFormat
     from harness.outputs.scenes import OscillatorScene, PendulumScene, Scene
 
 
@@ -69,20 +70,40 @@ def summarize(run: Run, *, recording: str | None = None) -> Summary:
     return OUTPUTS[run.system].summarize(run, recording)
 
 
-def write_outputs(run: Run, path: Path, *, title: str) -> Summary:
-    """Write the run's recording to ``path``; return its `Summary` (which names the file)."""
+def write_outputs(
+    run: Run,
+    path: Path,
+    *,
+    title: str,
+    case_hash: str | None = None,
+    exports: Sequence[ExportFormat] = (),
+) -> Summary:
+    """Write the run's recording to ``path`` (and its exports beside it, named after the
+    recording); return its `Summary` (which names the files).
+
+    The recording and the exports hold the run on its display grid (`Run.display`); the
+    summary's metrics are those of the full-resolution comparison.
+    """
+    from harness.outputs.export import write_exports
     from harness.outputs.recording import write_recording
     from harness.outputs.summaries.common import markdown
     from harness.systems.registry import SYSTEMS
 
+    signals = SYSTEMS[run.system].signals
+    display = run.display(signals)
     summary = summarize(run, recording=str(path))
     write_recording(
         path,
         title=title,
-        trajectories=run.comparison.trajectories,
-        errors=run.comparison.errors,
+        trajectories=display.trajectories,
+        errors=display.log_errors,
         scene=OUTPUTS[run.system].scene(run),
         summary_markdown=markdown(summary),
-        signals=SYSTEMS[run.system].signals,
+        signals=signals,
+        case_hash=case_hash,
     )
+    for fmt in exports:
+        write_exports(
+            path.parent, path.stem, trajectories=display.trajectories, errors=display.errors, signals=signals, fmt=fmt
+        )
     return summary

@@ -6,14 +6,18 @@ The CLI calls the same functions (`prepare`, then `execute`), so a notebook gets
 
 from __future__ import annotations
 
+import dataclasses
 import enum
-from collections.abc import Iterable, Mapping
+import hashlib
+import json
+from collections.abc import Callable, Iterable, Mapping
 
+from harness.core.case import Case, Scales, ScaledCase
 from harness.core.errors import OptionError
 from harness.core.schema import build_case, parse_assignments
 from harness.runs.base import Prepared, Run
 from harness.runs.registry import RUNNERS, Runner, runner_of
-from harness.solvers.mujoco.options import Integrator, MujocoOptions
+from harness.solvers.mujoco.options import Integrator, MujocoOptions, check_cost
 
 
 def resolve(target: str) -> tuple[Runner, str | None]:
@@ -45,6 +49,7 @@ def prepare(
     mu: float = 1e-4,
     integrator: Integrator | str = Integrator.RK4,
     dt: float | None = None,
+    max_steps: int = MujocoOptions.max_steps,
     **choices: object,
 ) -> Prepared:
     """Validate a case and its options without importing MuJoCo.
@@ -59,6 +64,8 @@ def prepare(
     periods, mu, integrator, dt
         Run length (the system's periods), junction mass over body mass, MuJoCo integrator
         and timestep (tau units; None for the default rule).
+    max_steps : int
+        The most MuJoCo steps the run may take; a run estimated above it is refused.
     **choices
         The system's own options: ``msm_order`` ("second", "first") for the oscillator,
         ``variant`` ("printed", "corrected") for the pendulum.
@@ -79,16 +86,60 @@ def prepare(
         values = parse_assignments([f"{name}={value}" for name, value in overrides.items()], schema)
     else:
         values = parse_assignments(list(overrides), schema)
-    mujoco = MujocoOptions(mu=mu, integrator=_choice("integrator", Integrator, integrator), dt=dt)
+    mujoco = MujocoOptions(mu=mu, integrator=_choice("integrator", Integrator, integrator), dt=dt, max_steps=max_steps)
     options = runner.make_options(
         periods, mujoco, **{name: _choice(name, runner.choices[name], value) for name, value in choices.items()}
     )
-    return runner.prepare(build_case(preset, values, schema), options)
+    prepared = runner.prepare(build_case(preset, values, schema), options)
+    check_cost(prepared.t_end, prepared.timestep, mujoco)
+    return prepared
 
 
-def execute(prepared: Prepared) -> Run:
-    """Solve every source of a prepared case and compare them (imports MuJoCo)."""
-    return runner_of(prepared).execute(prepared)
+def execute(prepared: Prepared, *, progress: Callable[[int, int], None] | None = None) -> Run:
+    """Solve every source of a prepared case and compare them (imports MuJoCo).
+
+    ``progress(steps_done, steps_total)`` is called while MuJoCo steps.
+    """
+    from harness.solvers.mujoco.engine import STEP_PROGRESS
+
+    token = STEP_PROGRESS.set(progress)
+    try:
+        return runner_of(prepared).execute(prepared)
+    finally:
+        STEP_PROGRESS.reset(token)
+
+
+def _identity(scaled: ScaledCase, options: object) -> dict:
+    """The resolved case and options as plain values; the output name ignores only the name."""
+
+    def plain(value: object) -> object:
+        if isinstance(value, enum.Enum):
+            return value.value
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            return {"type": type(value).__name__, **{f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}}
+        return value
+
+    case = scaled.case
+    return {"params": plain(case.params), "initial": plain(case.initial), "scales": plain(scaled.scales), "options": plain(options)}
+
+
+def case_hash(prepared: Prepared) -> str:
+    """SHA-256 of the resolved case and options (floats by their exact repr: 8e-1 is 0.8)."""
+    canonical = json.dumps(_identity(prepared.scaled, prepared.options), sort_keys=True)
+    return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def output_name(prepared: Prepared) -> str:
+    """The preset's name (or the system's), plus 8 hex digits of `case_hash` when the case or
+    its options differ from the preset's: a run never takes the name of another case."""
+    runner = runner_of(prepared)
+    schema, name = runner.system.schema, prepared.scaled.case.name
+    preset = schema.presets[name if name in schema.presets else schema.default_preset]
+    default = ScaledCase(Case(preset.params, preset.initial, name), Scales())
+    defaults = runner.make_options(10.0, MujocoOptions())
+    if _identity(prepared.scaled, prepared.options) == _identity(default, defaults):
+        return name
+    return f"{name}-{case_hash(prepared)[:8]}"
 
 
 def run(target: str, **options: object) -> Run:

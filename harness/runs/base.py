@@ -17,6 +17,7 @@ import numpy as np
 
 from harness.compare.comparison import Comparison
 from harness.compare.flags import Flag
+from harness.compare.metrics import binned_log_error, difference
 from harness.core.case import ScaledCase
 from harness.core.trajectory import Solution, Trajectory
 from harness.core.version import library_versions
@@ -50,6 +51,50 @@ class Prepared(Protocol):
 
     @property
     def t_end(self) -> float: ...
+
+    @property
+    def shortest_period(self) -> float:
+        """The shortest period of the motion's linear modes: the unit of the display grid."""
+        ...
+
+
+#: Display-grid points per shortest period: a sinusoid sampled so keeps every extremum, its
+#: peak drawn within 1 - cos(pi/200) = 1.2e-4 of its height, and the 9th harmonic still gets 22
+#: points per period.
+POINTS_PER_PERIOD = 200
+#: The display grid never exceeds this many points (about 500 periods at full density), so a
+#: recording stays of ordinary size however long or finely stepped the run.
+MAX_DISPLAY_POINTS = 100_001
+
+
+def display_grid(t_end: float, shortest_period: float) -> np.ndarray:
+    """The uniform grid of recordings and exports: `POINTS_PER_PERIOD` per shortest period,
+    at most `MAX_DISPLAY_POINTS`, from 0 to ``t_end``."""
+    points = min(int(np.ceil(t_end / shortest_period * POINTS_PER_PERIOD)) + 1, MAX_DISPLAY_POINTS)
+    return np.linspace(0.0, t_end, max(points, 2))
+
+
+@dataclasses.dataclass(frozen=True)
+class Display:
+    """A run on its display grid: what recordings and exports hold.
+
+    Attributes
+    ----------
+    grid : ndarray
+        `display_grid` of the run.
+    trajectories : mapping of str to Trajectory
+        Every source evaluated on the grid from its dense form.
+    errors : mapping of str to Trajectory
+        source - reference on the grid, per compared signal (not for the reference).
+    log_errors : mapping of str to Trajectory
+        log10 of the largest |error| in each grid bin, taken over the full-resolution
+        comparison grid (`harness.compare.metrics.binned_log_error`).
+    """
+
+    grid: np.ndarray
+    trajectories: Mapping[str, Trajectory]
+    errors: Mapping[str, Trajectory]
+    log_errors: Mapping[str, Trajectory]
 
 
 PreparedT = TypeVar("PreparedT", bound=Prepared)
@@ -118,6 +163,17 @@ class Run(Generic[PreparedT, DetailsT]):
     @property
     def mujoco(self) -> MujocoSolution:
         return cast("MujocoSolution", self.solutions["mujoco"])
+
+    def display(self, signals: Sequence[str]) -> Display:
+        """The run on its `display_grid`; the metrics stay those of the full-resolution comparison."""
+        grid = display_grid(self.prepared.t_end, self.prepared.shortest_period)
+        trajectories = {source: solution.evaluate(grid) for source, solution in self.solutions.items()}
+        reference = trajectories["reference"]
+        errors = {s: difference(trajectories[s], reference, signals) for s in trajectories if s != "reference"}
+        log_errors = {
+            source: binned_log_error(self.comparison.errors[source], grid, errors[source], signals) for source in errors
+        }
+        return Display(grid=grid, trajectories=trajectories, errors=errors, log_errors=log_errors)
 
     def export(self, signals: Sequence[str], grid: np.ndarray | None = None) -> RunExport:
         """The signals of every source on ``grid`` (default: the comparison grid), the metrics

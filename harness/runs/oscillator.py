@@ -13,6 +13,7 @@ from harness.compare.comparison import compare
 from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_length_flags
 from harness.compare.metrics import max_abs_difference
 from harness.core.case import ScaledCase
+from harness.core.errors import ParameterError
 from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.trajectory import Solution
 from harness.core.validation import require_run_length
@@ -73,6 +74,11 @@ class PreparedOscillator:
     def t_end(self) -> float:
         return self.options.periods * self.exact_period
 
+    @property
+    def shortest_period(self) -> float:
+        """The exact period: the motion has one mode."""
+        return self.exact_period
+
 
 @dataclasses.dataclass(frozen=True)
 class OscillatorDetails:
@@ -106,6 +112,13 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
     chain = params.chain
     initial = scaled.case.initial
     if isinstance(initial, AmplitudePhase):
+        fold = msm.fold_amplitude(params, initial)
+        if fold is not None:
+            raise ParameterError(
+                f"b0 must be < {fold:.4g} at psi0 = {initial.psi0:g}, the fold of eqs. (31)-(32) at lam = "
+                f"{params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g} (beyond it the MSM "
+                f"amplitude is the image of no state on its branch; give z0, v0 instead), got {initial.b0!r}"
+            )
         state = msm.initial_state(params, initial)
         inversion = msm.Inversion(initial, "given as (b0, psi0)")
     else:

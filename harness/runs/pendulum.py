@@ -17,7 +17,7 @@ import numpy as np
 
 from harness.compare.comparison import compare
 from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_length_flags
-from harness.compare.metrics import longitudinal_and_swing_periods
+from harness.compare.metrics import longitudinal_and_swing_periods, max_abs_difference
 from harness.core.case import ScaledCase
 from harness.core.errors import ParameterError
 from harness.core.springs import TurningPoint
@@ -90,6 +90,13 @@ class PreparedPendulum:
     def t_end(self) -> float:
         return self.options.periods * self.swing_period
 
+    @property
+    def shortest_period(self) -> float:
+        """The shorter linear period: longitudinal 2 pi sqrt(X'(w^2)) or swing 2 pi / w."""
+        chain = self.params.chain
+        longitudinal = 2.0 * math.pi * math.sqrt(chain.compliance(chain.elongations(self.params.static_force)))
+        return min(longitudinal, self.swing_period)
+
 
 @dataclasses.dataclass(frozen=True)
 class PendulumDetails:
@@ -102,10 +109,19 @@ class PendulumDetails:
         MSM's own 2 pi/(Gamma1 + Gamma2) and 2 pi/(Gamma5 + Gamma6).
     junction_residual : float
         The reference's largest violation of the balance (36) on the grid.
+    waveform_errors : dict or None
+        max |source - reference| per signal of the MSM with its phases advanced at the
+        reference's measured frequencies 2 pi / T_z and 2 pi / T_phi
+        (`PendulumMsmSolution.with_frequencies`): its shape error without phase drift. None
+        where the MSM does not apply or a reference period could not be measured. T_z is
+        measured at the run mean of z, which the 2 Omega_phi ripple biases: at Fig. 6 the MSM's
+        own waveform measures 6.117 against its 2 pi / (Gamma1 + Gamma2) = 6.098, so z keeps
+        some phase drift here (10 swings: z1 0.057, against 0.034 for the MSM itself).
     """
 
     periods: dict[str, dict[str, float]]
     junction_residual: float
+    waveform_errors: dict[str, float] | None = None
 
 
 PendulumRun = Run[PreparedPendulum, PendulumDetails]
@@ -137,8 +153,17 @@ def _flags(prepared: PreparedPendulum, reference_on_grid: Trajectory, periods, m
     params = prepared.params
     least = [float(np.min(reference_on_grid[f"z{i}"])) + zr for i, zr in enumerate(params.static_elongations, start=1)]
     flags = negative_length_flags(params.rest_lengths, least, unit="L_s")
+    swing = float(np.max(np.abs(reference_on_grid["phi"])))
     if not prepared.inversion.applicable:
         flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}"))
+    elif swing >= math.pi:
+        flags.append(
+            Flag(
+                FlagKind.MSM_OUT_OF_VALIDITY,
+                f"MSM outside its validity: the pendulum goes over the top (|phi| reaches {swing:.3g} rad > pi), "
+                "and (41)-(43) describe swings about the static point",
+            )
+        )
     else:
         errors = {m: abs(periods["msm"][m] - periods["reference"][m]) / periods["reference"][m] for m in ("z", "phi")}
         if max(errors.values()) > MSM_POOR_PERIOD_ERROR:
@@ -184,14 +209,25 @@ def execute(prepared: PreparedPendulum) -> PendulumRun:
         position=PENDULUM.position,
     )
     periods = {s.source: longitudinal_and_swing_periods(s) for s in (reference, *sources)}
+    waveform_errors = None
     if msm_solution is not None:
         periods["msm_formula"] = {"z": msm_solution.longitudinal_period, "phi": msm_solution.swing_period}
+        measured = periods["reference"]
+        if all(math.isfinite(measured[m]) and measured[m] > 0.0 for m in ("z", "phi")):
+            waveform = msm_solution.with_frequencies(
+                2.0 * math.pi / measured["z"], 2.0 * math.pi / measured["phi"], source="msm_waveform"
+            )
+            waveform_errors = max_abs_difference(waveform.evaluate(grid), comparison.trajectories["reference"], SIGNALS)
     return Run(
         system=PENDULUM.name,
         prepared=prepared,
         solutions={solution.source: solution for solution in (reference, *sources)},
         comparison=comparison,
         flags=_flags(prepared, comparison.trajectories["reference"], periods, mujoco_solution),
-        details=PendulumDetails(periods=periods, junction_residual=float(np.max(reference.junction_residual(grid)))),
+        details=PendulumDetails(
+            periods=periods,
+            junction_residual=float(np.max(reference.junction_residual(grid))),
+            waveform_errors=waveform_errors,
+        ),
         wall_seconds=time.perf_counter() - started,
     )

@@ -17,6 +17,8 @@ from collections.abc import Mapping, Sequence
 
 from typing import Any, Union
 
+import numpy as np
+
 from harness.compare.comparison import Comparison
 from harness.core.case import Scales
 from harness.core.version import __version__
@@ -131,14 +133,93 @@ def run_fields(run: Run, *, recording: str | None, units: dict, **provenance_ext
     }
 
 
+def reference_amplitudes(comparison: Comparison, signals: Sequence[str]) -> dict[str, float | None]:
+    """max |signal| of the reference over the run, per signal (for phi: the swing amplitude):
+    what the relative errors are relative to."""
+    reference = comparison.trajectories["reference"]
+    return {name: number(np.max(np.abs(reference[name]))) for name in signals}
+
+
+def relative(value: float | None, scale: float | None) -> float | None:
+    """``value / scale``; None where either is missing or the scale is 0 (no motion in it)."""
+    if value is None or scale is None or scale == 0.0:
+        return None
+    return number(value / scale)
+
+
+def relative_block(block: Mapping[str, Mapping[str, float | None]], amplitudes: Mapping[str, float | None]) -> dict:
+    """``block`` (source -> signal -> absolute error) divided signal by signal by ``amplitudes``."""
+    return {source: {name: relative(value, amplitudes[name]) for name, value in errors.items()} for source, errors in block.items()}
+
+
+def error_cell(value: float | None, fraction: float | None) -> str:
+    """An absolute error with its relative value beside it, e.g. ``0.245132 (43.1 %)``."""
+    if value is None or fraction is None:
+        return format_number(value)
+    return f"{format_number(value)} ({100.0 * fraction:.3g} %)"
+
+
 def error_rows(data: dict, signals: Sequence[str], sources: Sequence[str]) -> list[tuple[str, ...]]:
+    """max |signal - ref| over the run and over the first period, each cell with the error
+    relative to the reference's amplitude of that signal (``<key>_relative``) beside it."""
     rows = []
     for key, window in (("errors", "run"), ("first_period_errors", "1st period")):
+        relative_ = data[f"{key}_relative"]
         for name in signals:
             rows.append(
-                (f"max |{name} - ref| ({window})", "0", *(format_number(data[key][s][name]) for s in sources[1:]))
+                (
+                    f"max |{name} - ref| ({window})",
+                    "0",
+                    *(error_cell(data[key][s][name], relative_[s][name]) for s in sources[1:]),
+                )
             )
     return rows
+
+
+def si_periods(period: Mapping[str, Any], omega: float) -> dict:
+    """``period`` (dimensionless, possibly nested) in seconds: T_s = T_tau / omega."""
+    return {
+        key: si_periods(value, omega) if isinstance(value, Mapping) else (None if value is None else number(value / omega))
+        for key, value in period.items()
+    }
+
+
+#: Integrators whose step is implicit only in the forces MuJoCo differentiates (damping,
+#: actuators): the springs act through the passive callback, which those Jacobians leave out,
+#: and the models have no damping, so the two take the same steps (measured: identical errors).
+CALLBACK_BLIND_INTEGRATORS = ("euler", "implicitfast")
+
+
+def integrator_note(integrator: str) -> list[str]:
+    """Why euler and implicitfast give the same numbers here (empty for the others)."""
+    if integrator not in CALLBACK_BLIND_INTEGRATORS:
+        return []
+    return [
+        f"MuJoCo integrator {integrator}: MuJoCo's implicit integrators leave the passive callback's "
+        "spring forces out of their Jacobian and the model has no damping, so euler and "
+        "implicitfast give identical results here (both step the springs explicitly)"
+    ]
+
+
+def dominance_note(measured: float | None, predicted: float | None) -> list[str]:
+    """Which error dominates MuJoCo's x error: the timestep's, or the junction mass mu's
+    (``predicted``, first order in mu). Empty where either is missing."""
+    if measured is None or predicted is None or not predicted > 0.0:
+        return []
+    ratio = measured / predicted
+    if ratio > 2.0:
+        return [
+            f"MuJoCo's x error is {ratio:.3g}x the junction-mass prediction: timestep error dominates (reduce --dt)"
+        ]
+    if ratio >= 0.5:
+        return [
+            "MuJoCo's x error matches the junction-mass prediction (mu): modelling error dominates "
+            f"(measured {ratio:.3g}x the prediction)"
+        ]
+    return [
+        f"MuJoCo's x error is {ratio:.3g}x the junction-mass prediction (mu): below it, so neither "
+        "the timestep nor the junction mass alone accounts for it"
+    ]
 
 
 def per_source_rows(data: dict, keys: Sequence[tuple[str, str]], sources: Sequence[str]) -> list[tuple[str, ...]]:
@@ -150,12 +231,21 @@ def single_source_row(label: str, sources: Sequence[str], source: str, value: st
     return (label, *(value if s == source else "" for s in sources))
 
 
-def common_notes(data: dict) -> list[str]:
+def common_notes(data: dict, *, msm_measured: str | None = None, mujoco_notes: Sequence[str] = ()) -> list[str]:
+    """Applicability, MuJoCo's settings, flags, the recording. ``msm_measured`` (e.g. "period
+    error 21.6 %") is added to the MSM line when the run is flagged ``msm_poor``, so that the
+    line says what was measured, not only that (41)-(43) or (29)-(33) can be evaluated;
+    ``mujoco_notes`` follow the MuJoCo line."""
     provenance_ = data["provenance"]
+    msm_line = f"MSM: {'applicable' if data['msm_applicable'] else 'NOT applicable'} ({data['msm_reason']})"
+    if msm_measured and any(flag["kind"] == "msm_poor" for flag in data["flags"]):
+        msm_line += f"; measured poor: {msm_measured}"
     notes = [
-        f"MSM: {'applicable' if data['msm_applicable'] else 'NOT applicable'} ({data['msm_reason']})",
+        msm_line,
         f"MuJoCo: {provenance_['integrator']}, h = {provenance_['h']:.4g}, mu = {provenance_['mu']:g}, "
         f"fast-mode amplitude {format_number(data['fast_mode_amplitude'])}",
+        *integrator_note(provenance_["integrator"]),
+        *mujoco_notes,
     ]
     notes += [f"FLAG {flag['kind']}: {flag['message']}" for flag in data["flags"]]
     if data["recording"]:

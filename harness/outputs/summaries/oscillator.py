@@ -7,13 +7,19 @@ import dataclasses
 from harness.outputs.summaries.common import (
     Summary,
     common_notes,
+    dominance_note,
     error_blocks,
+    error_cell,
     error_rows,
     format_number,
     number,
     per_signal,
     per_source_rows,
+    reference_amplitudes,
+    relative,
+    relative_block,
     run_fields,
+    si_periods,
     single_source_row,
     summary_sources,
 )
@@ -34,11 +40,19 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
     amplitude = prepared.inversion.amplitude
     sources = summary_sources(run)
     errors, first_period_errors = error_blocks(run.comparison, SIGNALS, sources)
+    scales = prepared.scaled.scales
+    amplitudes = reference_amplitudes(run.comparison, SIGNALS)
+    waveform_errors = {"msm": per_signal(run.details.waveform_errors, SIGNALS)}
     data = {
         "system": "oscillator",
         "name": prepared.scaled.case.name,
         "params": dataclasses.asdict(params),
-        "physical_si": dataclasses.asdict(prepared.scaled.physical),
+        "physical_si": {
+            **dataclasses.asdict(prepared.scaled.physical),
+            # The initial state in SI: Z0 [m], V0 [m/s].
+            "Z0": prepared.state.z0 * scales.length,
+            "V0": prepared.state.v0 * scales.length * scales.omega,
+        },
         "initial": {
             "z0": prepared.state.z0,
             "v0": prepared.state.v0,
@@ -57,7 +71,11 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         },
         "errors": errors,
         "first_period_errors": first_period_errors,
-        "waveform_errors": {"msm": per_signal(run.details.waveform_errors, SIGNALS)},
+        "reference_amplitudes": amplitudes,
+        "errors_relative": relative_block(errors, amplitudes),
+        "first_period_errors_relative": relative_block(first_period_errors, amplitudes),
+        "waveform_errors": waveform_errors,
+        "waveform_errors_relative": relative_block(waveform_errors, amplitudes),
         "mujoco_predicted_x_error": run.details.mujoco_predicted_x_error,
         "amplitude": {source: number(m.amplitude) for source, m in metrics.items()},
         "energy_drift": {source: number(m.energy_drift) for source, m in metrics.items()},
@@ -73,18 +91,42 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         ),
     }
     period = data["period"]
+    # Every period in seconds, T_s = T_tau / omega (for a dimensionless case omega = 1: the
+    # same numbers, in the default physical form m = L = k_e = 1).
+    data["period_si"] = si_periods(period, scales.omega)
     rows = [
         (f"period (exact {period['exact']:.10g})", *(format_number(period.get(s)) for s in sources)),
         *per_source_rows(data, (("amplitude max|x|", "amplitude"), ("energy drift", "energy_drift")), sources),
         *error_rows(data, SIGNALS, sources),
-        single_source_row("max |x - ref| waveform only", sources, "msm", format_number(data["waveform_errors"]["msm"]["x"])),
         single_source_row(
-            "max |x - ref| predicted (mu)", sources, "mujoco", format_number(data["mujoco_predicted_x_error"])
+            "max |x - ref| waveform only",
+            sources,
+            "msm",
+            error_cell(waveform_errors["msm"]["x"], data["waveform_errors_relative"]["msm"]["x"]),
+        ),
+        single_source_row(
+            "max |x - ref| predicted (mu)",
+            sources,
+            "mujoco",
+            error_cell(data["mujoco_predicted_x_error"], relative(data["mujoco_predicted_x_error"], amplitudes["x"])),
         ),
     ]
+    msm_measured = None
+    if period["msm_eq33"] is not None:
+        # What the msm_poor flag measures: the MSM's period 2 pi / Gamma = (33) against the exact
+        # one, and the waveform-only x error against the amplitude.
+        msm_measured = f"period error {100.0 * abs(period['msm_eq33'] - period['exact']) / period['exact']:.3g} %"
+        waveform_x = relative(waveform_errors["msm"]["x"], prepared.turning.x)
+        if waveform_x is not None:
+            msm_measured += f", waveform-only x error {100.0 * waveform_x:.3g} % of the amplitude"
+    notes = common_notes(
+        data,
+        msm_measured=msm_measured,
+        mujoco_notes=dominance_note(errors["mujoco"]["x"], number(data["mujoco_predicted_x_error"])),
+    )
     title = (
         f"{data['name']}: lam = {params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g}; "
         f"z0 = {prepared.state.z0:.6g}, v0 = {prepared.state.v0:.6g}; {prepared.options.periods:g} periods "
         "(time tau, lengths L)"
     )
-    return Summary(data=data, sources=sources, rows=rows, notes=common_notes(data), title=title)
+    return Summary(data=data, sources=sources, rows=rows, notes=notes, title=title)

@@ -4,20 +4,27 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from harness.outputs.summaries.common import (
     Summary,
     common_notes,
     error_blocks,
+    error_cell,
     error_rows,
     format_number,
     number,
+    per_signal,
     per_source_rows,
+    reference_amplitudes,
+    relative_block,
     run_fields,
+    si_periods,
     single_source_row,
     summary_sources,
 )
 from harness.runs.pendulum import SIGNALS, PendulumRun
-from harness.systems.pendulum.params import PRESETS
+from harness.systems.pendulum.params import PRESETS, PendulumAmplitudes
 
 PENDULUM_UNITS = {
     "time": "tau = omega t, omega = sqrt(k_e/m), k_e = k1 k2/(k1 + k2)",
@@ -51,20 +58,43 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
         for motion in ("z", "phi")
     }
     notes = [FIG6_NOTE] if params.w == PRESETS["fig6"].params.w else []
+    scales, state = prepared.scaled.scales, prepared.state
+    amplitudes_ref = reference_amplitudes(run.comparison, SIGNALS)
+    waveform_errors = {"msm": per_signal(run.details.waveform_errors, SIGNALS)}
+    trajectories = run.comparison.trajectories
     data = {
         "system": "pendulum",
         "name": prepared.scaled.case.name,
         "params": dataclasses.asdict(params),
         "static_elongations": list(params.static_elongations),
-        "physical_si": dataclasses.asdict(prepared.scaled.physical),
+        "physical_si": {
+            **dataclasses.asdict(prepared.scaled.physical),
+            # The initial state in SI (lengths in L_s): Z0 [m], V0 [m/s] (the chain's elongation
+            # from static and its rate), phi0 [rad], omega0_si [rad/s].
+            "Z0": state.z0 * scales.length,
+            "V0": state.v0 * scales.length * scales.omega,
+            "phi0": state.phi0,
+            "omega0_si": state.omega0 * scales.omega,
+        },
         "variant": prepared.options.variant.value,
         "initial": {
             **dataclasses.asdict(prepared.state),
             **(dataclasses.asdict(amplitudes) if amplitudes else {"a10": None, "a20": None, "psi10": None, "psi20": None}),
         },
         "period": period,
+        # Every period in seconds, T_s = T_tau / omega (1 for a dimensionless case).
+        "period_si": si_periods(period, scales.omega),
+        "amplitude": {
+            "z": {source: number(np.max(np.abs(trajectories[source]["z"]))) for source in metrics},
+            "phi": {source: number(np.max(np.abs(trajectories[source]["phi"]))) for source in metrics},
+        },
         "errors": errors,
         "first_period_errors": first_period_errors,
+        "reference_amplitudes": amplitudes_ref,
+        "errors_relative": relative_block(errors, amplitudes_ref),
+        "first_period_errors_relative": relative_block(first_period_errors, amplitudes_ref),
+        "waveform_errors": waveform_errors,
+        "waveform_errors_relative": relative_block(waveform_errors, amplitudes_ref),
         "energy_drift": {source: number(m.energy_drift) for source, m in metrics.items()},
         "junction_residual": run.details.junction_residual,
         "msm_applicable": prepared.inversion.applicable,
@@ -88,13 +118,57 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
             "msm",
             f"{format_number(period['z']['msm_measured'])}, {format_number(period['phi']['msm_measured'])}",
         ),
+        *(
+            (f"amplitude max|{motion}|", *(format_number(data["amplitude"][motion].get(s)) for s in sources))
+            for motion in ("z", "phi")
+        ),
         *per_source_rows(data, (("energy drift", "energy_drift"),), sources),
         *error_rows(data, SIGNALS, sources),
+        *(
+            single_source_row(
+                f"max |{name} - ref| waveform only",
+                sources,
+                "msm",
+                error_cell(waveform_errors["msm"][name], data["waveform_errors_relative"]["msm"][name]),
+            )
+            for name in SIGNALS
+        ),
+        # The oscillator's junction-mass law (`mujoco_predicted_x_error`) has no pendulum form.
+        single_source_row("max |phi - ref| predicted (mu)", sources, "mujoco", "n/a"),
     ]
+    initial = data["initial"]
+    given = "given" if isinstance(prepared.scaled.case.initial, PendulumAmplitudes) else "inverted"
+    amplitude_text = (
+        f"a10 = {initial['a10']:.6g}, a20 = {initial['a20']:.6g}, psi10 = {initial['psi10']:.6g}, "
+        f"psi20 = {initial['psi20']:.6g} ({given})"
+        if amplitudes
+        else "no MSM amplitudes"
+    )
+    state_text = f"z0 = {state.z0:.6g}, v0 = {state.v0:.6g}, phi0 = {state.phi0:.6g}, omega0 = {state.omega0:.6g}"
     title = (
         f"{data['name']}: lam = {params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g}, "
-        f"w = {params.w:g}; variant {data['variant']}; {prepared.options.periods:g} swing periods 2 pi/w "
-        "(time tau, lengths L_s)"
+        f"w = {params.w:g}; variant {data['variant']}; {state_text}; {amplitude_text}; "
+        f"{prepared.options.periods:g} swing periods 2 pi/w (time tau, lengths L_s)"
     )
-    return Summary(data=data, sources=sources, rows=rows, notes=notes + common_notes(data), title=title)
+    # The variants map the same amplitudes to different states at tau = 0, and the reference
+    # and MuJoCo start from the chosen variant's: say which state that is.
+    start = f"start (variant {data['variant']}): {state_text}"
+    if given == "given":
+        start += " (the given amplitudes' state in this variant, where the reference and MuJoCo start)"
+    msm_measured = None
+    period_errors = [
+        f"{100.0 * abs(period[m]['msm_measured'] - period[m]['reference']) / period[m]['reference']:.3g} % ({m})"
+        for m in ("z", "phi")
+        if period[m]["msm_measured"] is not None and period[m]["reference"]
+    ]
+    if period_errors:
+        # What the msm_poor flag measures: the MSM waveform's measured periods against the reference's.
+        msm_measured = "period error " + ", ".join(period_errors)
+    return Summary(
+        data=data,
+        sources=sources,
+        rows=rows,
+        notes=notes + [start] + common_notes(data, msm_measured=msm_measured),
+        title=title,
+    )
 

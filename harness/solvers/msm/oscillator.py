@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from harness.solvers.msm.continuation import continue_from_zero
+from harness.solvers.msm.continuation import continue_from_zero, jacobian
 from harness.systems.oscillator.params import AmplitudePhase, OscillatorParams, PositionVelocity
 from harness.core.trajectory import Trajectory
 
@@ -127,6 +127,39 @@ def invert_initial_state(params: OscillatorParams, state: PositionVelocity) -> I
         )
     point = result.point
     return Inversion(AmplitudePhase(math.hypot(*point), math.atan2(point[1], point[0])), "inverted (31)-(32)")
+
+
+#: Points along the ray b -> (b cos psi0, b sin psi0) at which the map's Jacobian is tested,
+#: geometrically spaced from 1e-6 b0 to b0: the determinant, a polynomial in b, may change sign
+#: twice between evenly spaced points when the fold lies far below b0 (alpha1 = 1e8: fold at
+#: 2.3e-3 for b0 = 0.5).
+_FOLD_SCAN = 256
+
+
+def fold_amplitude(params: OscillatorParams, amplitude: AmplitudePhase) -> float | None:
+    """The b where (31)-(32) fold along the ray of phase psi0, if that is at or below b0.
+
+    The map (b cos psi, b sin psi) -> (z0, v0) starts with Jacobian determinant -(1 + lam)^2
+    at b = 0; where the determinant changes sign the branch folds, and no amplitude beyond it
+    is the MSM's image of a state on the branch. Scanned at `_FOLD_SCAN` points up to b0 and
+    located by bisection to 1e-9 relative.
+    """
+    direction = np.array([math.cos(amplitude.psi0), math.sin(amplitude.psi0)])
+
+    def sign(b: float) -> float:
+        return float(np.sign(np.linalg.det(jacobian(lambda p: _map_cartesian(params, p), b * direction))))
+
+    orientation = sign(0.0)
+    previous = 0.0
+    for b in np.geomspace(1e-6 * amplitude.b0, amplitude.b0, _FOLD_SCAN):
+        if sign(float(b)) != orientation:
+            lo, hi = previous, float(b)
+            while hi - lo > 1e-9 * hi:
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if sign(mid) == orientation else (lo, mid)
+            return hi
+        previous = float(b)
+    return None
 
 
 def fold_of_first_equation(params: OscillatorParams) -> tuple[float, float] | None:

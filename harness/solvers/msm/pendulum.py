@@ -116,6 +116,15 @@ class Gammas:
         """Gamma2 + Gamma3, as the paper writes the longitudinal frequency in its mixed terms."""
         return self.g2 + self.g3
 
+    @classmethod
+    def at(cls, omega_z: float, omega_phi: float) -> Gammas:
+        """Gammas whose fundamentals are ``omega_z`` and ``omega_phi``, with the identities of the
+        MSM's own (ERRATA items 7-8): Gamma1 + Gamma2 = Gamma2 + Gamma3 = omega_z,
+        Gamma5 + Gamma6 = omega_phi and Gamma4 = -2 omega_phi. Fed to (41)-(43) in place of
+        `Gammas.of`, every combination frequency becomes the same integer combination of
+        omega_z and omega_phi as the variant makes of its own."""
+        return cls(g1=omega_z, g2=0.0, g3=omega_z, g4=-2.0 * omega_phi, g5=0.0, g6=omega_phi)
+
 
 @dataclasses.dataclass(frozen=True)
 class HarmonicSum:
@@ -139,12 +148,19 @@ class HarmonicSum:
 
 
 def _signals(
-    params: PendulumParams, a10: float, a20: float, psi10: float, psi20: float, variant: Variant
+    params: PendulumParams,
+    a10: float,
+    a20: float,
+    psi10: float,
+    psi20: float,
+    variant: Variant,
+    gammas: Gammas | None = None,
 ) -> tuple[HarmonicSum, HarmonicSum, HarmonicSum, Gammas]:
-    """z1, z2, phi of (41)-(43) in ``variant``'s reading, and the Gammas they use."""
+    """z1, z2, phi of (41)-(43) in ``variant``'s reading, and the Gammas they use: ``gammas``
+    if given (the frequencies only: no amplitude depends on them), else `Gammas.of`."""
     lam, w = params.lam, params.w
     z1r, z2r = params.static_elongations
-    g = Gammas.of(params, a10, a20)
+    g = Gammas.of(params, a10, a20) if gammas is None else gammas
     d = 4.0 * w**2 - 1.0
     k = variant.gamma4_multiple
     swing_square = a20**2 * w**2 / (4.0 * d * (1.0 + lam))
@@ -190,7 +206,8 @@ def _signals(
 class PendulumMsmSolution:
     """Eqs. (41)-(43) on [0, t_end]; satisfies `harness.core.trajectory.Solution`.
 
-    Signals: z1, z2, z = z1 + z2, phi, v = dz/dtau and omega = dphi/dtau.
+    Signals: z1, z2, z = z1 + z2, phi, v = dz/dtau and omega = dphi/dtau. ``params`` and
+    ``amplitudes`` are what it was built from (`with_frequencies` rebuilds from them).
     """
 
     z1: HarmonicSum
@@ -200,6 +217,8 @@ class PendulumMsmSolution:
     t_end: float
     variant: Variant
     source: str
+    params: PendulumParams | None = None
+    amplitudes: PendulumAmplitudes | None = None
 
     @classmethod
     def of(
@@ -225,7 +244,22 @@ class PendulumMsmSolution:
         """
         a = amplitudes
         z1, z2, phi, gammas = _signals(params, a.a10, a.a20, a.psi10, a.psi20, variant)
-        return cls(z1, z2, phi, gammas, t_end, variant, "msm")
+        return cls(z1, z2, phi, gammas, t_end, variant, "msm", params, amplitudes)
+
+    def with_frequencies(self, omega_z: float, omega_phi: float, *, source: str) -> PendulumMsmSolution:
+        """The same amplitudes and phases with the phases advanced at ``omega_z`` (in place of
+        Gamma1 + Gamma2) and ``omega_phi`` (in place of Gamma5 + Gamma6), every combination
+        frequency built from these two as the variant builds it from its own (`Gammas.at`).
+
+        At the reference's measured frequencies this is the waveform-only solution: the MSM's
+        shape without its phase drift (as `harness.solvers.msm.oscillator.MsmSolution.with_frequency`).
+        """
+        if self.params is None or self.amplitudes is None:
+            raise ValueError("with_frequencies needs the params and amplitudes the solution was built from")
+        a = self.amplitudes
+        gammas = Gammas.at(omega_z, omega_phi)
+        z1, z2, phi, _ = _signals(self.params, a.a10, a.a20, a.psi10, a.psi20, self.variant, gammas)
+        return dataclasses.replace(self, z1=z1, z2=z2, phi=phi, gammas=gammas, source=source)
 
     @property
     def longitudinal_period(self) -> float:
@@ -286,7 +320,8 @@ def applicability(params: PendulumParams) -> tuple[bool, str]:
     -------
     applicable : bool
     reason : str
-        The value of 4 w^2 - 1, and the ERRATA item 10 caveat when w >= 1.
+        The distance |4 w^2 - 1| from the resonance and the guard `RESONANCE_MARGIN` (no claim
+        about accuracy), or the ERRATA item 10 caveat when w >= 1.
     """
     detuning = 4.0 * params.w**2 - 1.0
     if abs(detuning) < RESONANCE_MARGIN:
@@ -299,7 +334,10 @@ def applicability(params: PendulumParams) -> tuple[bool, str]:
             f"applicable, but w = {params.w:g} >= {SWING_FREQUENCY_LIMIT:g} is outside the range where "
             "the first-order expansion is expected to hold (errata item 10, docs/errata.md)"
         )
-    return True, f"4 w^2 - 1 = {detuning:.3g}, away from the internal resonance"
+    # Only the distance from the singularity: being outside the guard says that (41)-(43) can be
+    # evaluated, not that they are accurate (measured: at w = 0.53, |4 w^2 - 1| = 0.124, the
+    # periods are off by 14-27 %); the run's flags and summary say how good they are.
+    return True, f"|4 w^2 - 1| = {abs(detuning):.3g} (the singular guard is {RESONANCE_MARGIN:g})"
 
 
 @dataclasses.dataclass(frozen=True)

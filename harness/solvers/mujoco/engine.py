@@ -7,12 +7,13 @@ here, step it with `run_steps` and wrap the samples in a `MujocoSolution`.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import dataclasses
 import functools
 import importlib.resources
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import mujoco
@@ -21,7 +22,14 @@ from scipy.interpolate import CubicHermiteSpline
 
 from harness.core.trajectory import Trajectory
 from harness.solvers.mujoco import callback
-from harness.solvers.mujoco.options import Integrator, MujocoOptions, Stiffness, Timestep
+from harness.solvers.mujoco.options import Integrator, MujocoOptions, Stiffness, Timestep, steps_to
+
+
+#: Called as ``progress(steps_done, steps_total)`` every `_CHECK_EVERY` steps of `run_steps`,
+#: when a caller (the CLI's progress bar) sets it; stepping itself never prints.
+STEP_PROGRESS: contextvars.ContextVar[Callable[[int, int], None] | None] = contextvars.ContextVar(
+    "step_progress", default=None
+)
 
 
 def model_path(name: str) -> Path:
@@ -183,7 +191,8 @@ def run_steps(
     |qpos_i| >= bound_i (or not finite) or at a MuJoCo bad-qacc warning; it is checked every
     `_CHECK_EVERY` steps and the samples are cut just before the first bad one.
     """
-    steps = math.ceil(t_end / h - 1e-9)
+    steps = steps_to(t_end, h)
+    report = STEP_PROGRESS.get()
     nq, nv = model.nq, model.nv
     qpos = np.empty((steps + 1, nq))
     qvel = np.empty((steps + 1, nv))
@@ -204,9 +213,12 @@ def run_steps(
             qpos[i] = data_qpos
             qvel[i] = data_qvel
             times[i] = data.time
-            if i % _CHECK_EVERY == 0 and (not np.all(np.abs(data_qpos) < bound) or data.warning[badqacc].number):
-                done = i
-                break
+            if i % _CHECK_EVERY == 0:
+                if report is not None:
+                    report(i, steps)
+                if not np.all(np.abs(data_qpos) < bound) or data.warning[badqacc].number:
+                    done = i
+                    break
         wall = time.perf_counter() - started
         warned = data.warning[badqacc].number > 0
 

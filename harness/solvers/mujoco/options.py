@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 
 from harness.core.errors import OptionError
 from harness.core.springs import SeriesChain, TurningPoint
@@ -63,6 +64,9 @@ class MujocoOptions:
         when the motion is known (`choose_timestep`).
     stiffness : Stiffness
     slow_start : SlowStart
+    max_steps : int
+        The most steps a run may take (`check_cost`); the default, 1e7, is a few minutes here
+        and about `BYTES_PER_STEP` * 1e7 of memory.
     """
 
     mu: float = 1e-4
@@ -70,6 +74,7 @@ class MujocoOptions:
     dt: float | None = None
     stiffness: Stiffness = Stiffness.CALLBACK
     slow_start: SlowStart = SlowStart.FIRST_ORDER
+    max_steps: int = 10_000_000
 
     def __post_init__(self) -> None:
         mu = require_finite("mu", self.mu, OptionError)
@@ -81,6 +86,8 @@ class MujocoOptions:
             if dt <= 0.0:
                 raise OptionError(f"dt must be in (0, stability limit] (tau units) or None, got {self.dt!r}")
             object.__setattr__(self, "dt", dt)
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
+            raise OptionError(f"max-steps must be a whole number >= 1, got {self.max_steps!r}")
         for name, kind in (("integrator", Integrator), ("stiffness", Stiffness), ("slow_start", SlowStart)):
             if not isinstance(getattr(self, name), kind):
                 allowed = ", ".join(member.value for member in kind)
@@ -116,3 +123,28 @@ def choose_timestep(
             f"got {options.dt!r}"
         )
     return Timestep(options.dt, limit, omega_j, integrator)
+
+
+#: Memory a run holds per MuJoCo step, all told: the samples, the Hermite splines, every source
+#: evaluated on the step grid and the errors. Measured: peak RSS 635 MB for a 6.2e5-step fig2b
+#: run (`/usr/bin/time -v harness run oscillator --dt 9.07e-5`), about 700 B per step over the
+#: 200 MB of the imports; twice that leaves room for the pendulum's larger state.
+BYTES_PER_STEP = 1500
+
+
+def steps_to(t_end: float, h: float) -> int:
+    """The number of steps a run takes to reach tau = t_end with step h."""
+    return math.ceil(t_end / h - 1e-9)
+
+
+def check_cost(t_end: float, timestep: Timestep, options: MujocoOptions) -> int:
+    """The run's step count, or `OptionError` with the estimate if it is over ``options.max_steps``."""
+    steps = steps_to(t_end, timestep.h)
+    if steps > options.max_steps:
+        gigabytes = steps * BYTES_PER_STEP / 1e9
+        raise OptionError(
+            f"the run needs an estimated {steps:.3g} MuJoCo steps (about {gigabytes:.3g} GB; h = {timestep.h:.3g} "
+            f"over tau = {t_end:.6g}), over --max-steps {options.max_steps:.3g}: raise --max-steps, or use a "
+            "larger --dt or fewer --periods"
+        )
+    return steps

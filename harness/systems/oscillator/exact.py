@@ -25,6 +25,7 @@ mu <s^2> / 2 to first order. That is the modelling error of a tiny-mass junction
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from scipy import integrate, optimize
@@ -69,9 +70,38 @@ def _quarter_period_density(chain: SeriesChain, turning: TurningPoint, theta: fl
     return chain.compliance(z) * math.sqrt(turning.force * (1.0 + s) / (2.0 * g)), z
 
 
+#: Breaks of the fallback quadrature in u (theta = pi/2 u^3): a half decade each down to 1e-8.
+_FALLBACK_BREAKS = (0.0, *(10.0 ** (k / 2) for k in range(-16, 0)), 1.0)
+
+
 def _quarter_integral(function) -> float:
-    value, _ = integrate.quad(function, 0.0, 0.5 * math.pi, epsabs=0.0, epsrel=2e-14, limit=200)
-    return value
+    """The integral of ``function`` over theta in [0, pi/2], to ~1e-14 relative.
+
+    Far into the cubic regime (amplitudes ~1e3 L) the integrand has a layer of width
+    ~F_lin/F_max at theta = 0 where X'(F) switches from the linear compliance to ~F^(-2/3); plain
+    Gauss-Kronrod then stalls at 1e-11 and warns. There the integral is taken in u with
+    theta = (pi/2) u^3, which turns the theta^(-2/3) growth into a bounded integrand, over
+    half-decade pieces of u (measured at z0 = 1e3, fig2b springs: 3e-16 from a finer split,
+    where the plain form was off by 7.5e-12).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", integrate.IntegrationWarning)
+        try:
+            value, _ = integrate.quad(function, 0.0, 0.5 * math.pi, epsabs=0.0, epsrel=2e-14, limit=200)
+            return value
+        except integrate.IntegrationWarning:
+            pass
+
+    def substituted(u: float) -> float:
+        return function(0.5 * math.pi * u**3) * 1.5 * math.pi * u * u
+
+    with warnings.catch_warnings():
+        # Each piece is smooth; a piece that still reports round-off is at 1e-15 already.
+        warnings.simplefilter("ignore", integrate.IntegrationWarning)
+        return sum(
+            integrate.quad(substituted, a, b, epsabs=0.0, epsrel=2e-14, limit=500)[0]
+            for a, b in zip(_FALLBACK_BREAKS[:-1], _FALLBACK_BREAKS[1:])
+        )
 
 
 def period(chain: SeriesChain, turning: TurningPoint, *, junction_mass: float = 0.0) -> float:
