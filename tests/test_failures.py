@@ -264,3 +264,42 @@ def test_a_pendulum_going_over_the_top_runs_with_the_msm_flagged_outside_its_val
     assert main([*argv, "--out", str(tmp_path), "--json"]) == 0
     flags = {flag["kind"]: flag["message"] for flag in json.loads(capsys.readouterr().out)["flags"]}
     assert "goes over the top" in flags["msm_out_of_validity"]
+
+
+def test_the_finest_step_of_the_issue_is_accepted_under_the_default_limit():
+    # `--dt 1e-5` over 10 periods of fig2b: 5.65e6 steps, under the default 1e7, so it runs
+    # (about 80 s here, with a progress bar on a terminal); the finer-step test above runs a
+    # scaled copy of it.
+    from harness.runs.api import prepare
+    from harness.solvers.mujoco.options import check_cost
+
+    prepared = prepare("fig2b", dt=1e-5)
+    assert check_cost(prepared.t_end, prepared.timestep, prepared.options.mujoco) == 5_653_947
+
+
+def test_a_long_run_shows_progress_on_a_terminal(tmp_path):
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    primary, secondary = pty.openpty()
+    # A terminal of 24 x 100: a new pty has 0 columns, where tqdm draws nothing.
+    fcntl.ioctl(secondary, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    # About 6e5 steps, 4 s of stepping here: past the bar's 2 s delay.
+    command = [sys.executable, "-m", "harness.cli", "run", "oscillator", "--dt", "9.07e-5", "--out", str(tmp_path)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=secondary, cwd=ROOT)
+    os.close(secondary)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(primary, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        seen += chunk
+    process.communicate(timeout=60)
+    os.close(primary)
+    assert process.returncode == 0
+    assert b"MuJoCo" in seen and b"step" in seen, seen[-500:]
