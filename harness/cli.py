@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import signal
@@ -229,11 +230,75 @@ def _progress_bar():
     return bar, update
 
 
+def _scenario_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="harness run",
+        description="Run scenarios: preset names (fig2a, fig2b, fig6), scenario files (.toml) or folders of them.",
+    )
+    parser.add_argument("scenarios", nargs="+", metavar="SCENARIO")
+    _add_set(parser, "override a parameter or the initial state of every scenario, as for harness run <system>")
+    parser.add_argument("--out", type=Path, default=Path("harness-out"), help="output directory (default ./harness-out)")
+    parser.add_argument("--force", action="store_true", help="replace the output of a different case of the same name")
+    parser.add_argument("--export", action="append", default=[], choices=["csv", "npz"], help="as for harness run <system>")
+    parser.add_argument(
+        "--json", action="store_true", help="JSON on stdout (the summary, or a list of them for several), tables on stderr"
+    )
+    return parser
+
+
+def _run_scenarios(args: argparse.Namespace) -> int:
+    from harness.core.schema import parse_assignments
+    from harness.runs.api import case_hash
+    from harness.runs.registry import RUNNERS
+    from harness.runs.scenario import resolve_scenarios
+
+    scenarios = resolve_scenarios(args.scenarios)
+    _check_output_directory(args.out)
+    prepared_runs = []
+    for scenario in scenarios:  # every scenario is validated before any is computed
+        schema = RUNNERS[scenario.system].system.schema
+        known = [item for item in args.assignments if item.partition("=")[0].strip() in schema.names]
+        prepared = scenario.prepare(parse_assignments(known, schema))
+        path = args.out / f"{scenario.name}.rrd"
+        _check_output_files([path])
+        _check_name_is_free(path, case_hash(prepared), force=args.force)
+        prepared_runs.append((scenario, prepared, path))
+    unknown = [
+        item
+        for item in args.assignments
+        if not any(item.partition("=")[0].strip() in RUNNERS[s.system].system.schema.names for s in scenarios)
+    ]
+    if unknown:
+        raise OptionError(f"--set names must be known to some scenario, got {unknown[0]!r}")
+    summaries = [_execute_and_write(prepared, args, name=s.name, path=path) for s, prepared, path in prepared_runs]
+    if args.json:
+        print(json.dumps(summaries[0] if len(summaries) == 1 else summaries, indent=2, allow_nan=False))
+    sys.stdout.flush()
+    return 0
+
+
+def _execute_and_write(prepared, args: argparse.Namespace, *, name: str, path: Path) -> dict:
+    """Run, write the outputs and print the table (on stderr under --json); return the JSON data."""
+    from harness.outputs.export import ExportFormat
+    from harness.outputs.registry import write_outputs
+    from harness.outputs.summaries.common import text_table
+    from harness.runs.api import case_hash, execute
+
+    bar, update = _progress_bar()
+    try:
+        run = execute(prepared, progress=update)
+    finally:
+        bar.close()
+    args.out.mkdir(parents=True, exist_ok=True)
+    exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
+    summary = write_outputs(run, path, title=name, case_hash=case_hash(prepared), exports=exports)
+    print(text_table(summary), file=sys.stderr if args.json else sys.stdout)
+    return summary.data
+
+
 def _run(args: argparse.Namespace) -> int:
     from harness.outputs.export import ExportFormat, export_paths
-    from harness.outputs.registry import write_outputs
-    from harness.outputs.summaries.common import text_table, to_json
-    from harness.runs.api import case_hash, execute, output_name, prepare
+    from harness.runs.api import case_hash, output_name, prepare
 
     if args.name is not None and not OUTPUT_NAME.match(args.name):
         raise OptionError(f"--name must be a plain file name (letters, digits, _ . + -), got {args.name!r}")
@@ -258,18 +323,9 @@ def _run(args: argparse.Namespace) -> int:
     identity = case_hash(prepared)
     if args.name is not None:
         _check_name_is_free(path, identity, force=args.force)
-    bar, update = _progress_bar()
-    try:
-        run = execute(prepared, progress=update)
-    finally:
-        bar.close()
-    args.out.mkdir(parents=True, exist_ok=True)
-    summary = write_outputs(run, path, title=name, case_hash=identity, exports=exports)
+    data = _execute_and_write(prepared, args, name=name, path=path)
     if args.json:
-        print(text_table(summary), file=sys.stderr)
-        print(to_json(summary))
-    else:
-        print(text_table(summary))
+        print(json.dumps(data, indent=2, allow_nan=False))
     sys.stdout.flush()
     return 0
 
@@ -308,13 +364,23 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+def _is_scenario_run(argv: list[str]) -> bool:
+    """``harness run SCENARIO ...``: a preset name, a .toml file or a folder, not a system."""
+    return len(argv) > 1 and argv[0] == "run" and argv[1] not in SYSTEM_ARGUMENTS and not argv[1].startswith("-")
+
+
 def _dispatch(argv: list[str] | None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        args = _parser().parse_args(argv)
+        if _is_scenario_run(argv):
+            args = _scenario_parser().parse_args(argv[1:])
+            args.command = "run-scenarios"
+        else:
+            args = _parser().parse_args(argv)
     except SystemExit as exit_:  # usage errors (already reported in one line) and --help
         return int(exit_.code or 0)
     try:
-        return {"run": _run, "view": _view, "bench": _bench}[args.command](args)
+        return {"run": _run, "run-scenarios": _run_scenarios, "view": _view, "bench": _bench}[args.command](args)
     except HarnessInputError as error:
         _one_line(f"error: {error}")
         return EXIT_INPUT_ERROR

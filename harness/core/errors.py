@@ -22,3 +22,8 @@ class RecordingError(HarnessInputError):
 
 class ViewerError(HarnessInputError):
     """The viewer cannot be started here (no display, port in use, ...)."""
+
+
+class ScenarioError(HarnessInputError):
+    """A scenario file is missing, not TOML, or does not follow the schema: the message names
+    the file and the key path."""

@@ -117,3 +117,20 @@ def _initial_state(schema: CaseSchema, base, overrides: Mapping[str, float], sca
     if isinstance(base, group.kind):
         values = {n: overrides.get(n, getattr(base, n)) for n in group.names}
     return group.kind(**values)
+
+
+def preset_cases(system: str, params_type: type, initial_groups: Mapping[str, InitialGroup]) -> dict[str, Case]:
+    """The presets of ``system``: the shipped scenario files (`harness.core.toml.shipped_scenarios`)
+    whose ``system`` it is, each read as its dimensionless ``[parameters]`` and one dimensionless
+    ``[initial]`` group. They are the one definition of the paper's cases."""
+    from harness.core.toml import read_toml, shipped_scenarios
+
+    presets = {}
+    for name, path in shipped_scenarios().items():
+        document = read_toml(path)
+        if document.get("system") != system:
+            continue
+        initial = document.get("initial", {})
+        group = next(g for g in initial_groups.values() if set(initial) <= set(g.names) and g.to_fields is None)
+        presets[name] = Case(params_type(**document["parameters"]), group.kind(**initial), name)
+    return presets

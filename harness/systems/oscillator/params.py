@@ -18,7 +18,7 @@ import math
 
 from harness.core.case import Case, Scales
 from harness.core.errors import ParameterError
-from harness.core.schema import CaseSchema, InitialGroup
+from harness.core.schema import CaseSchema, InitialGroup, preset_cases
 from harness.core.springs import series_stiffness, spring_constants
 from harness.core.validation import require_finite_fields, require_open_unit
 from harness.systems.two_springs import PhysicalTwoCubicSprings, TwoCubicSprings
@@ -111,11 +111,19 @@ class PositionVelocity:
 
 
 
-PRESETS: dict[str, Case] = {
-    # Fig. 2 of the paper, caption values.
-    "fig2a": Case(OscillatorParams(lam=8.0, alpha1=0.8, alpha2=1.4), AmplitudePhase(0.1, 0.0), "fig2a"),
-    "fig2b": Case(OscillatorParams(lam=0.1, alpha1=1.9, alpha2=1.4), AmplitudePhase(0.5, 0.0), "fig2b"),
+INITIAL_GROUPS = {
+    "amplitude": InitialGroup(("b0", "psi0"), AmplitudePhase, {"b0": 0.0, "psi0": 0.0}),
+    "state": InitialGroup(("z0", "v0"), PositionVelocity, {"z0": 0.0, "v0": 0.0}),
+    "physical state": InitialGroup(
+        ("Z0", "V0"),
+        PositionVelocity,
+        {"Z0": 0.0, "V0": 0.0},
+        lambda v, scales: {"z0": v["Z0"] / scales.length, "v0": v["V0"] / (scales.length * scales.omega)},
+    ),
 }
+
+#: Fig. 2(a) and 2(b): ``harness/scenarios/fig2a.toml`` and ``fig2b.toml`` (caption values).
+PRESETS: dict[str, Case] = preset_cases("oscillator", OscillatorParams, INITIAL_GROUPS)
 
 #: What ``--set`` and scenario files may say about an oscillator case.
 SCHEMA = CaseSchema(
@@ -125,14 +133,5 @@ SCHEMA = CaseSchema(
     default_preset="fig2b",
     dimensionless_names=("lam", "alpha1", "alpha2", "l1_fraction"),
     physical_names=("m", "k1", "k2", "Lambda1", "Lambda2", "L10", "L20"),
-    initial_groups={
-        "amplitude": InitialGroup(("b0", "psi0"), AmplitudePhase, {"b0": 0.0, "psi0": 0.0}),
-        "state": InitialGroup(("z0", "v0"), PositionVelocity, {"z0": 0.0, "v0": 0.0}),
-        "physical state": InitialGroup(
-            ("Z0", "V0"),
-            PositionVelocity,
-            {"Z0": 0.0, "V0": 0.0},
-            lambda v, scales: {"z0": v["Z0"] / scales.length, "v0": v["V0"] / (scales.length * scales.omega)},
-        ),
-    },
+    initial_groups=INITIAL_GROUPS,
 )

@@ -23,7 +23,7 @@ import math
 
 from harness.core.case import Case, Scales
 from harness.core.errors import ParameterError
-from harness.core.schema import CaseSchema, InitialGroup
+from harness.core.schema import CaseSchema, InitialGroup, preset_cases
 from harness.core.springs import CubicSpring, SeriesChain, series_stiffness, spring_constants
 from harness.core.validation import require_finite, require_finite_fields, require_open_unit, require_positive
 from harness.systems.two_springs import PhysicalTwoCubicSprings, TwoCubicSprings
@@ -204,12 +204,17 @@ class PendulumState:
 
 
 
-#: Fig. 6 of the paper; the paper omits w, 0.7 is our choice (ERRATA item 11).
-PRESETS: dict[str, Case] = {
-    "fig6": Case(
-        PendulumParams(lam=2.5, alpha1=0.35, alpha2=0.25, w=0.7), PendulumAmplitudes(0.07, 0.27, 0.0, 0.0), "fig6"
+INITIAL_GROUPS = {
+    "amplitudes": InitialGroup(
+        ("a10", "a20", "psi10", "psi20"), PendulumAmplitudes, {"a10": 0.0, "a20": 0.0, "psi10": 0.0, "psi20": 0.0}
+    ),
+    "state": InitialGroup(
+        ("z0", "v0", "phi0", "omega0"), PendulumState, {"z0": 0.0, "v0": 0.0, "phi0": 0.0, "omega0": 0.0}
     ),
 }
+
+#: Fig. 6: ``harness/scenarios/fig6.toml``; the paper omits w, 0.7 is our choice (ERRATA item 11).
+PRESETS: dict[str, Case] = preset_cases("pendulum", PendulumParams, INITIAL_GROUPS)
 
 #: What ``--set`` and scenario files may say about a pendulum case.
 SCHEMA = CaseSchema(
@@ -218,12 +223,5 @@ SCHEMA = CaseSchema(
     default_preset="fig6",
     dimensionless_names=("lam", "alpha1", "alpha2", "w", "l1_fraction"),
     physical_names=("m", "k1", "k2", "Lambda1", "Lambda2", "L10", "L20", "g"),
-    initial_groups={
-        "amplitudes": InitialGroup(
-            ("a10", "a20", "psi10", "psi20"), PendulumAmplitudes, {"a10": 0.0, "a20": 0.0, "psi10": 0.0, "psi20": 0.0}
-        ),
-        "state": InitialGroup(
-            ("z0", "v0", "phi0", "omega0"), PendulumState, {"z0": 0.0, "v0": 0.0, "phi0": 0.0, "omega0": 0.0}
-        ),
-    },
+    initial_groups=INITIAL_GROUPS,
 )
