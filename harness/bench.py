@@ -40,6 +40,7 @@ FIGURES: dict[str, tuple[str, str]] = {
     "reference_x_error": ("L", "max |x - truth| of the reference (truth: the reference at rtol 1e-13)"),
     "ida_x_error": ("L", "max |x - truth| of IDA at rtol 1e-11"),
     "rerun_samples_per_s": ("samples/s", "time samples (15 scalars + 3D scene) written to a recording per second"),
+    "check_speedup_2_over_1": ("ratio", "harness check of 6 scenarios: wall time on 1 worker over 2 workers"),
 }
 
 
@@ -157,6 +158,33 @@ def recording_throughput(samples: int) -> float:
     return samples / elapsed
 
 
+def check_speedup(rounds: int = 3) -> float:
+    """Wall time of checking 6 scenarios (fig2b with six lam, 5 periods each) on 1 process over
+    2, interleaved, medians; the baselines are made once before the timing."""
+    from harness.regression.baseline import baseline_of, baseline_path, write_baseline
+    from harness.regression.check import check_scenarios, load_baselines, run_all
+    from harness.runs.scenario import load_scenario
+    from harness.systems.registry import OSCILLATOR
+
+    with tempfile.TemporaryDirectory() as directory:
+        folder = Path(directory)
+        for lam in (0.1, 0.15, 0.2, 0.25, 0.3, 0.35):
+            (folder / f"lam{lam}.toml").write_text(
+                f'format_version = 1\nsystem = "oscillator"\npreset = "fig2b"\n[parameters]\nlam = {lam}\n[run]\nperiods = 5\n'
+            )
+        scenarios = [load_scenario(path) for path in sorted(folder.glob("*.toml"))]
+        prepared = [scenario.prepare() for scenario in scenarios]
+        for scenario, run in zip(scenarios, run_all(prepared, workers=1)):
+            write_baseline(baseline_path(folder, scenario), baseline_of(run, scenario, OSCILLATOR.signals))
+        baselines = load_baselines(scenarios, folder)
+
+        def timed(workers: int) -> Callable[[], float]:
+            return lambda: _timed(lambda: check_scenarios(scenarios, prepared, baselines, workers=workers))
+
+        times = _interleaved_medians({"one": timed(1), "two": timed(2)}, rounds=rounds)
+    return times["one"] / times["two"]
+
+
 def measure() -> dict[str, float]:
     rates = step_rates()
     native = rates[Stiffness.NATIVE_POLYNOMIAL.value]
@@ -168,6 +196,7 @@ def measure() -> dict[str, float]:
         "reference_speedup_vs_ida": solvers["ida_seconds"] / solvers["reference_seconds"],
         **solvers,
         "rerun_samples_per_s": statistics.median(recording_throughput(20_000) for _ in range(3)),
+        "check_speedup_2_over_1": check_speedup(),
     }
 
 

@@ -21,6 +21,7 @@ from harness.systems.registry import OSCILLATOR, PENDULUM
 
 EXIT_FAILURE = 1
 EXIT_INPUT_ERROR = 2
+EXIT_FAILED_TO_RUN = 3
 EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 EXIT_INTERRUPTED = 128 + signal.SIGINT
 EXIT_TERMINATED = 128 + signal.SIGTERM
@@ -163,12 +164,34 @@ def _parser() -> argparse.ArgumentParser:
             choices=["csv", "npz"],
             help="also write each source's signals and errors on the recording's grid (repeatable)",
         )
+        parser_.add_argument(
+            "--compare-with",
+            dest="compare_with",
+            type=Path,
+            default=None,
+            metavar="FILE",
+            help="also compare a trajectory file (CSV with a header, or NPZ) as the source 'data': columns tau "
+            "and signals in the system's units, or t_s [s] and <length>_m [m] (phi in rad)",
+        )
         parser_.add_argument("--json", action="store_true", help="JSON summary on stdout, table on stderr")
 
     view = commands.add_parser("view", help="open a recording in the rerun viewer")
     view.add_argument("recording", type=Path)
     view.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
     view.add_argument("--port", type=int, default=9090, help="web viewer HTTP port (default 9090)")
+
+    baseline = commands.add_parser("baseline", help="write one golden file per scenario")
+    baseline.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
+    baseline.add_argument("--out", type=Path, required=True, help="folder of the golden files")
+    baseline.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
+
+    check = commands.add_parser("check", help="re-run scenarios and compare them with their golden files")
+    check.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
+    check.add_argument("--baselines", type=Path, required=True, help="folder of the golden files")
+    _add_set(check, "override a parameter of every scenario that knows it, as a model change would")
+    check.add_argument("--out", type=Path, default=Path("harness-out"), help="where a failure's .check.rrd goes")
+    check.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
+    check.add_argument("--json", action="store_true", help="the report as JSON")
 
     bench = commands.add_parser("bench", help="measure speed ratios side by side, each with its unit")
     bench.add_argument("--json", action="store_true", help="the figures as JSON, with their units under \"units\"")
@@ -246,35 +269,86 @@ def _scenario_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _run_scenarios(args: argparse.Namespace) -> int:
+def _scenario_overrides(scenarios, assignments: list[str]) -> list[dict[str, float]]:
+    """Each scenario's --set values: a name applies to every scenario that knows it; a name
+    that none knows is refused."""
     from harness.core.schema import parse_assignments
-    from harness.runs.api import case_hash
     from harness.runs.registry import RUNNERS
+
+    schemas = [RUNNERS[s.system].system.schema for s in scenarios]
+    for item in assignments:
+        if not any(item.partition("=")[0].strip() in schema.names for schema in schemas):
+            raise OptionError(f"--set names must be known to some scenario, got {item!r}")
+    return [parse_assignments([a for a in assignments if a.partition("=")[0].strip() in s.names], s) for s in schemas]
+
+
+def _run_scenarios(args: argparse.Namespace) -> int:
+    from harness.runs.api import case_hash
     from harness.runs.scenario import resolve_scenarios
 
     scenarios = resolve_scenarios(args.scenarios)
     _check_output_directory(args.out)
     prepared_runs = []
-    for scenario in scenarios:  # every scenario is validated before any is computed
-        schema = RUNNERS[scenario.system].system.schema
-        known = [item for item in args.assignments if item.partition("=")[0].strip() in schema.names]
-        prepared = scenario.prepare(parse_assignments(known, schema))
+    for scenario, extra in zip(scenarios, _scenario_overrides(scenarios, args.assignments)):
+        # every scenario is validated before any is computed
+        prepared = scenario.prepare(extra)
         path = args.out / f"{scenario.name}.rrd"
         _check_output_files([path])
         _check_name_is_free(path, case_hash(prepared), force=args.force)
         prepared_runs.append((scenario, prepared, path))
-    unknown = [
-        item
-        for item in args.assignments
-        if not any(item.partition("=")[0].strip() in RUNNERS[s.system].system.schema.names for s in scenarios)
-    ]
-    if unknown:
-        raise OptionError(f"--set names must be known to some scenario, got {unknown[0]!r}")
     summaries = [_execute_and_write(prepared, args, name=s.name, path=path) for s, prepared, path in prepared_runs]
     if args.json:
         print(json.dumps(summaries[0] if len(summaries) == 1 else summaries, indent=2, allow_nan=False))
     sys.stdout.flush()
     return 0
+
+
+def _baseline(args: argparse.Namespace) -> int:
+    from harness.regression.baseline import baseline_of, baseline_path, write_baseline
+    from harness.regression.check import run_all
+    from harness.runs.scenario import resolve_scenarios
+    from harness.systems.registry import SYSTEMS
+
+    scenarios = resolve_scenarios(args.scenarios)
+    _check_output_directory(args.out)
+    prepared = [scenario.prepare() for scenario in scenarios]
+    outcomes = run_all(prepared, workers=min(args.workers or os.cpu_count() or 1, len(prepared)))
+    failed = [(s, o) for s, o in zip(scenarios, outcomes) if isinstance(o, BaseException)]
+    if failed:
+        scenario, error = failed[0]
+        _one_line(f"error: {scenario.source} failed to run: {type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}")
+        return EXIT_FAILED_TO_RUN
+    args.out.mkdir(parents=True, exist_ok=True)
+    for scenario, run in zip(scenarios, outcomes):
+        path = write_baseline(baseline_path(args.out, scenario), baseline_of(run, scenario, SYSTEMS[scenario.system].signals))
+        print(f"baseline: {path}")
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from harness.outputs.recording import write_tube_recording
+    from harness.regression.check import check_scenarios, exit_status, load_baselines, report_lines, to_json, tube_series
+    from harness.runs.scenario import resolve_scenarios
+
+    scenarios = resolve_scenarios(args.scenarios)
+    overrides = _scenario_overrides(scenarios, args.assignments)
+    baselines = load_baselines(scenarios, args.baselines)
+    prepared = [scenario.prepare(extra) for scenario, extra in zip(scenarios, overrides)]
+    _check_output_directory(args.out)
+    results = check_scenarios(scenarios, prepared, baselines, workers=args.workers)
+    checks = [check for check, _ in results]
+    for scenario, baseline, (check, run) in zip(scenarios, baselines, results):
+        if run is not None and check.signals:
+            args.out.mkdir(parents=True, exist_ok=True)
+            path = args.out / f"{scenario.name}.check.rrd"
+            series = {failure.key: tube_series(scenario, baseline, run, failure.key) for failure in check.signals}
+            write_tube_recording(path, title=f"check {scenario.name}", tau=baseline.tau, series=series, summary_markdown="\n".join(["# check", "", *(f"    {line}" for line in report_lines([check]))]))
+    if args.json:
+        print(json.dumps(to_json(checks), indent=2, allow_nan=False))
+    else:
+        print("\n".join(report_lines(checks)))
+    sys.stdout.flush()
+    return exit_status(checks)
 
 
 def _execute_and_write(prepared, args: argparse.Namespace, *, name: str, path: Path) -> dict:
@@ -312,6 +386,7 @@ def _run(args: argparse.Namespace) -> int:
         integrator=args.integrator,
         dt=args.dt,
         max_steps=args.max_steps,
+        compare_with=args.compare_with,
         **choices,
     )
     _check_output_directory(args.out)
@@ -349,9 +424,10 @@ def _one_line(message: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the command; every failure is one line on stderr and an exit status.
 
-    0 success; 1 a failure during the run (a full disk, an internal error); 2 bad input,
-    refused before computing wherever it can be known then; 130 SIGINT; 143 SIGTERM; 141 a
-    closed stdout (as ``harness run ... | head``), quietly.
+    0 success; 1 a failure during the run (a full disk, an internal error), or for ``check`` a
+    regression; 2 bad input, refused before computing wherever it can be known then (for
+    ``check`` also a missing, corrupt or stale baseline); 3 (``check``, ``baseline``) a
+    scenario failed to run; 130 SIGINT; 143 SIGTERM; 141 a closed stdout, quietly.
     """
     try:
         previous = signal.signal(signal.SIGTERM, _raise_terminated)
@@ -380,7 +456,8 @@ def _dispatch(argv: list[str] | None) -> int:
     except SystemExit as exit_:  # usage errors (already reported in one line) and --help
         return int(exit_.code or 0)
     try:
-        return {"run": _run, "run-scenarios": _run_scenarios, "view": _view, "bench": _bench}[args.command](args)
+        commands = {"run": _run, "run-scenarios": _run_scenarios, "baseline": _baseline, "check": _check}
+        return {**commands, "view": _view, "bench": _bench}[args.command](args)
     except HarnessInputError as error:
         _one_line(f"error: {error}")
         return EXIT_INPUT_ERROR

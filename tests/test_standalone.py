@@ -97,6 +97,7 @@ FAKE_FIGURES = {
     "reference_x_error": 7.1e-15,
     "ida_x_error": 3.2e-9,
     "rerun_samples_per_s": 4.5e5,
+    "check_speedup_2_over_1": 1.8,
 }
 
 
@@ -131,6 +132,7 @@ def test_every_figure_measure_returns_is_documented(monkeypatch):
     monkeypatch.setattr(bench, "step_rates", lambda: rates)
     monkeypatch.setattr(bench, "reference_versus_ida", lambda: solvers)
     monkeypatch.setattr(bench, "recording_throughput", lambda samples: 1e5)
+    monkeypatch.setattr(bench, "check_speedup", lambda: 1.8)
     figures = bench.measure()
     assert list(figures) == list(bench.FIGURES)
     assert figures["reference_speedup_vs_ida"] == 16.0

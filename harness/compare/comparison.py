@@ -3,6 +3,11 @@
 The grid is the MuJoCo sample times; every other source is evaluated there from its dense
 output or its formula. Errors are max |source - reference| per signal, over the whole run
 and over the first exact period.
+
+Sampled data (a file given with ``--compare-with``, `harness.runs.data`) has no dense form: it
+is compared on its own times, where the reference's dense solution is evaluated, without
+resampling. What it cannot have (a signal it lacks; the energy drift, without velocities) is
+NaN in its metrics, "n/a" in the summaries.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from harness.compare.metrics import difference, max_abs_difference, measured_period
+from harness.compare.metrics import difference, max_abs_difference, measured_period, sampled_period
 from harness.core.trajectory import Solution, Trajectory
 
 
@@ -27,11 +32,15 @@ class SourceMetrics:
     first_period_errors : dict
         The same over the first exact period.
     period : float
-        Mean interval between upward zero crossings of x on the dense form.
+        Mean interval between upward zero crossings of x on the dense form (for sampled data:
+        on its samples, `harness.compare.metrics.sampled_period`).
     amplitude : float
         max |x| over the run.
     energy_drift : float
         max |E(t) - E(0)| over the run.
+
+    NaN stands for what a source cannot have: a signal a data file lacks, the energy drift of
+    data without velocities, a period with fewer than two crossings.
     """
 
     errors: dict[str, float]
@@ -43,12 +52,58 @@ class SourceMetrics:
 
 @dataclasses.dataclass(frozen=True)
 class Comparison:
-    """Trajectories and errors on the common grid, and the metrics of every source."""
+    """Trajectories and errors on the common grid, and the metrics of every source.
+
+    Attributes
+    ----------
+    grid : ndarray
+        The common times.
+    trajectories : mapping of str to Trajectory
+        Every computed source on ``grid``.
+    errors : mapping of str to Trajectory
+        source - reference per compared signal, on ``grid``; for sampled data, on its own
+        times and only for the signals it has.
+    metrics : mapping of str to SourceMetrics
+        Every source's, the sampled data's included.
+    samples : mapping of str to Trajectory
+        Sampled data on its own times (not on ``grid``), by source name.
+    """
 
     grid: np.ndarray
     trajectories: Mapping[str, Trajectory]
     errors: Mapping[str, Trajectory]
     metrics: Mapping[str, SourceMetrics]
+    samples: Mapping[str, Trajectory] = dataclasses.field(default_factory=dict)
+
+
+def compare_samples(
+    reference: Solution, samples: Trajectory, *, first_period: float, signals: Sequence[str], position: str
+) -> tuple[Trajectory, SourceMetrics]:
+    """(samples - reference on the samples' own times, the samples' metrics).
+
+    The reference is evaluated at the samples' times from its dense form; the samples are not
+    resampled. Signals the samples lack, and the energy drift (no velocities), are NaN; the
+    period is measured on the samples (`harness.compare.metrics.sampled_period`).
+    """
+    present = [name for name in signals if name in samples.signals]
+    reference_at = reference.evaluate(samples.t)
+    error = Trajectory(samples.source, samples.t, {name: samples[name] - reference_at[name] for name in present})
+    nan = float("nan")
+
+    def largest(mask: np.ndarray) -> dict[str, float]:
+        return {
+            name: float(np.max(np.abs(error[name][mask]))) if name in present and mask.any() else nan for name in signals
+        }
+
+    everywhere = np.ones(samples.t.shape, bool)
+    metrics = SourceMetrics(
+        errors=largest(everywhere),
+        first_period_errors=largest(samples.t <= first_period),
+        period=sampled_period(samples, position),
+        amplitude=float(np.max(np.abs(samples[position]))) if position in samples.signals else nan,
+        energy_drift=nan,
+    )
+    return error, metrics
 
 
 def compare(
@@ -60,6 +115,7 @@ def compare(
     signals: Sequence[str],
     energy: Callable[[Trajectory], np.ndarray],
     position: str = "x",
+    data: Sequence[Trajectory] = (),
 ) -> Comparison:
     """Evaluate every solution on ``grid`` and measure it against ``reference``.
 
@@ -78,6 +134,9 @@ def compare(
         The energy of a trajectory on the grid, used where it has no "energy" signal.
     position : str
         The signal whose zero crossings and extremes give period and amplitude.
+    data : sequence of Trajectory
+        Sampled sources (data files) on their own times, each named by its ``source``, with any
+        of ``signals``: compared on their own times (`compare_samples`).
     """
     trajectories = {s.source: s.evaluate(grid) for s in (reference, *sources)}
     reference_on_grid = trajectories[reference.source]
@@ -95,4 +154,14 @@ def compare(
             amplitude=float(np.max(np.abs(on_grid[position]))),
             energy_drift=float(np.max(np.abs(e - e[0]))),
         )
-    return Comparison(grid=np.asarray(grid), trajectories=trajectories, errors=errors, metrics=metrics)
+    for samples in data:
+        errors[samples.source], metrics[samples.source] = compare_samples(
+            reference, samples, first_period=first_period, signals=signals, position=position
+        )
+    return Comparison(
+        grid=np.asarray(grid),
+        trajectories=trajectories,
+        errors=errors,
+        metrics=metrics,
+        samples={samples.source: samples for samples in data},
+    )

@@ -1,7 +1,9 @@
 """Measurements on solutions: periods from zero crossings, amplitudes, drifts, errors.
 
-Every measurement works on a `harness.core.trajectory.Solution`, i.e. on its dense form, never on
-linear interpolation of samples (that was measured here at only ~5e-8 in the period).
+Every measurement of a computed source works on a `harness.core.trajectory.Solution`, i.e. on
+its dense form, never on linear interpolation of samples (that was measured here at only ~5e-8
+in the period). A data file (`harness.runs.data`) has no dense form: its period is measured on
+its own samples, by linear interpolation of their crossings (`sampled_period`).
 """
 
 from __future__ import annotations
@@ -78,6 +80,41 @@ def longitudinal_and_swing_periods(solution: Solution) -> dict[str, float]:
         "z": measured_period(solution, "z", level=run_mean(solution, "z")),
         "phi": measured_period(solution, "phi"),
     }
+
+
+def sampled_upward_crossings(samples: Trajectory, signal: str, *, level: float = 0.0) -> np.ndarray:
+    """Times at which ``signal`` of ``samples`` crosses ``level`` upwards, each located by linear
+    interpolation between the two samples that bracket it (the rule of `upward_crossings`:
+    below the level, then at or above it)."""
+    t, values = samples.t, samples[signal] - level
+    i = np.flatnonzero((values[:-1] < 0.0) & (values[1:] >= 0.0))
+    return t[i] + (t[i + 1] - t[i]) * (-values[i]) / (values[i + 1] - values[i])
+
+
+def sampled_mean(samples: Trajectory, signal: str) -> float:
+    """The mean of ``signal`` over the samples' own span (trapezoid rule); NaN for one sample."""
+    span = samples.t[-1] - samples.t[0]
+    if not span > 0.0:
+        return float("nan")
+    return float(integrate.trapezoid(samples[signal], samples.t) / span)
+
+
+def sampled_period(samples: Trajectory, signal: str, *, level: float = 0.0) -> float:
+    """Mean interval between upward crossings of ``level`` in the samples
+    (`sampled_upward_crossings`); NaN if fewer than two, or if the samples lack ``signal``."""
+    if signal not in samples.signals or not math.isfinite(level):
+        return float("nan")
+    crossings = sampled_upward_crossings(samples, signal, level=level)
+    if crossings.size < 2:
+        return float("nan")
+    return float((crossings[-1] - crossings[0]) / (crossings.size - 1))
+
+
+def sampled_longitudinal_and_swing_periods(samples: Trajectory) -> dict[str, float]:
+    """`longitudinal_and_swing_periods` of a pendulum's samples (a data file): T_z at the samples'
+    mean of z, T_phi at 0, each NaN where the samples lack the signal or cross fewer than twice."""
+    level = sampled_mean(samples, "z") if "z" in samples.signals else float("nan")
+    return {"z": sampled_period(samples, "z", level=level), "phi": sampled_period(samples, "phi")}
 
 
 def max_abs_difference(a: Trajectory, b: Trajectory, signals, *, t_max: float | None = None) -> dict[str, float]:

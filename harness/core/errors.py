@@ -27,3 +27,8 @@ class ViewerError(HarnessInputError):
 class ScenarioError(HarnessInputError):
     """A scenario file is missing, not TOML, or does not follow the schema: the message names
     the file and the key path."""
+
+
+class DataError(HarnessInputError):
+    """A trajectory file given as a source (``--compare-with``) is unreadable or malformed: the
+    message names the file, and the row and column where that applies."""

@@ -24,8 +24,9 @@ def require_finite_fields(instance, names) -> None:
         object.__setattr__(instance, name, require_finite(name, getattr(instance, name)))
 
 
-#: The shortest run: one period. Below it there is no first-period window and no period to
-#: measure, and the energy drift and amplitude of a fraction of a swing say nothing.
+#: The shortest run: one period, the window of the first-period errors. Below it the energy
+#: drift and the amplitude of a fraction of a swing say nothing. (A measured period needs two
+#: upward crossings, about two periods: shorter runs report it as n/a.)
 MIN_PERIODS = 1.0
 MAX_PERIODS = 1e4
 
@@ -35,7 +36,8 @@ def require_run_length(periods: float) -> float:
     number = require_finite("periods", periods, OptionError)
     if not MIN_PERIODS <= number <= MAX_PERIODS:
         raise OptionError(
-            f"periods must be in [1, 10000] (shorter than one period there is nothing to measure), got {periods!r}"
+            f"periods must be in [{MIN_PERIODS:g}, {MAX_PERIODS:g}] (one period at least: the first-period "
+            f"window), got {periods!r}"
         )
     return number
 

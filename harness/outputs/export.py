@@ -4,7 +4,8 @@ in their own tools.
 One file per source, ``<name>.<source>.csv`` or ``.npz``, with the columns ``tau`` and the
 compared signals (``z1``, ``z2``, ``x`` or ``phi``), plus ``<signal>_error`` (source - reference)
 for every source but the reference. CSV numbers are written with ``%.17g``, so they read back
-exactly; the NPZ holds one float64 array per column.
+exactly; the NPZ holds one float64 array per column. A data file's source (``data``) is
+written as it is recorded: on its own times, with the signals it has.
 """
 
 from __future__ import annotations
@@ -26,10 +27,11 @@ class ExportFormat(enum.Enum):
 
 
 def export_columns(trajectory: Trajectory, error: Trajectory | None, signals: Sequence[str]) -> dict[str, np.ndarray]:
-    """The columns of one source's export: tau, the signals, and their errors if any."""
-    columns = {"tau": trajectory.t, **{name: trajectory[name] for name in signals}}
+    """The columns of one source's export: tau, the signals it has, and their errors if any."""
+    present = [name for name in signals if name in trajectory.signals]
+    columns = {"tau": trajectory.t, **{name: trajectory[name] for name in present}}
     if error is not None:
-        columns.update({f"{name}_error": error[name] for name in signals})
+        columns.update({f"{name}_error": error[name] for name in present})
     return columns
 
 

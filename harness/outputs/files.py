@@ -25,6 +25,10 @@ def write_atomically(path: Path, data: bytes) -> None:
         finally:
             os.close(descriptor)
         os.replace(tmp, path)
+    except OSError as error:
+        tmp.unlink(missing_ok=True)
+        # os.write names no file: say which output could not be written.
+        raise OSError(error.errno, error.strerror, str(path)) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

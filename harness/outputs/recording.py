@@ -4,7 +4,8 @@ A recording holds, on the duration timeline ``tau`` (tau treated as seconds):
 
 * ``/signals/<signal>/base/reference`` and ``/signals/<signal>/overlay/<source>``: each source's
   signal, one scalar series per entity;
-* ``/errors/<signal>/overlay/<source>``: source - reference;
+* ``/errors/<signal>/overlay/<source>``: log10 of the largest |source - reference| in each
+  bin of the display grid (`harness.compare.metrics.binned_log_error`);
 * ``/scene/...``: the animated geometry of the system (one ``log_scene_*`` per system);
 * ``/summary``: a Markdown document;
 
@@ -124,6 +125,7 @@ def write_recording(
     summary_markdown: str,
     signals: Sequence[str],
     case_hash: str | None = None,
+    sampled: Sequence[str] = (),
 ) -> Path:
     """Write a complete recording (series, errors, 3D scene, summary, blueprint) to ``path``.
 
@@ -152,6 +154,9 @@ def write_recording(
     case_hash : str or None
         The hash of the case and options the recording holds (`CASE_PATH`), so that an output
         name already used by another case can be told apart.
+    sampled : sequence of str
+        Sources drawn on their own samples (a data file): each on its own times (its errors on
+        the same), with only the signals it has; a panel shows it where it has the signal.
 
     Returns
     -------
@@ -164,7 +169,12 @@ def write_recording(
         The file could not be written (nothing is left behind).
     """
     path = Path(path)
-    _check_common_grid([*trajectories.values(), *errors.values()], signals)
+    _check_common_grid(
+        [*(t for s, t in trajectories.items() if s not in sampled), *(e for s, e in errors.items() if s not in sampled)],
+        signals,
+    )
+    for source in sampled:
+        _check_own_grid(trajectories[source], errors.get(source), signals)
     scene_source = REFERENCE if REFERENCE in trajectories else next(iter(trajectories))
     rec = rr.RecordingStream(APPLICATION_ID)
     stream = rec.binary_stream()
@@ -204,6 +214,13 @@ def _check_common_grid(trajectories: Sequence[Trajectory], signals: Sequence[str
             raise ValueError(f"trajectory {trajectory.source} lacks signals {missing}")
 
 
+def _check_own_grid(trajectory: Trajectory, error: Trajectory | None, signals: Sequence[str]) -> None:
+    if not any(s in trajectory.signals for s in signals):
+        raise ValueError(f"trajectory {trajectory.source} has none of the signals {list(signals)}")
+    if error is not None and (error.t.shape != trajectory.t.shape or not np.array_equal(error.t, trajectory.t)):
+        raise ValueError(f"errors of {trajectory.source} are not on its own times")
+
+
 #: Colours for sources without a style of their own (matplotlib's tab10 after the three above).
 _EXTRA_COLOURS = ((44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75), (227, 119, 194), (23, 190, 207))
 
@@ -228,8 +245,10 @@ def _log_scalar_series(
     sources = sorted(trajectories, key=lambda source: source != REFERENCE)
     paths: dict[str, tuple[str, ...]] = {}
     for signal in signals:
-        paths[signal] = tuple(series_path(root, signal, source) for source in sources)
-        for source, entity in zip(sources, paths[signal]):
+        # A sampled source (a data file) lacking the signal has no series in its panel.
+        having = [source for source in sources if signal in trajectories[source].signals]
+        paths[signal] = tuple(series_path(root, signal, source) for source in having)
+        for source, entity in zip(having, paths[signal]):
             style = source_style(source, sources)
             line = rr.SeriesLines(colors=[style.color], widths=[style.width], names=[source])
             rec.log(entity, line, static=True)
@@ -296,6 +315,7 @@ def build_blueprint(
                 time_ranges=whole_run,
             )
             for signal, entities in paths.items()
+            if entities
         ]
 
     return rrb.Blueprint(
@@ -309,6 +329,50 @@ def build_blueprint(
         ),
         rrb.TimePanel(timeline=TIMELINE),
     )
+
+
+def write_tube_recording(
+    path: str | os.PathLike[str],
+    *,
+    title: str,
+    tau: np.ndarray,
+    series: Mapping[str, Mapping[str, np.ndarray]],
+    summary_markdown: str,
+) -> Path:
+    """A recording of a failed regression check: for each signal key, its baseline, the new
+    values and the tube's bounds (``series[key][role]``), one panel each, written atomically."""
+    path = Path(path)
+    roles = sorted({role for values in series.values() for role in values})
+    trajectories = {role: Trajectory(role, tau, {key: values[role] for key, values in series.items()}) for role in roles}
+    rec = rr.RecordingStream(APPLICATION_ID)
+    stream = rec.binary_stream()
+    try:
+        rec.set_log_time_enabled(False)
+        rec.set_log_tick_enabled(False)
+        rec.send_recording_name(title)
+        paths = log_series(rec, trajectories, list(series))
+        summary_path = log_summary(rec, summary_markdown)
+        whole_run = rr.VisibleTimeRange(
+            TIMELINE,
+            start=rr.TimeRangeBoundary.absolute(seconds=float(tau[0])),
+            end=rr.TimeRangeBoundary.absolute(seconds=float(tau[-1])),
+        )
+        views = [
+            rrb.TimeSeriesView(origin=_signal_root(entities[0]), contents=list(entities), name=f"{key} (tau shown as s)", time_ranges=whole_run)
+            for key, entities in paths.items()
+        ]
+        rec.send_blueprint(
+            rrb.Blueprint(
+                rrb.Horizontal(rrb.Vertical(*views), rrb.TextDocumentView(origin=summary_path, contents=[summary_path], name="check")),
+                rrb.TimePanel(timeline=TIMELINE),
+            ),
+            make_active=True,
+            make_default=True,
+        )
+    finally:
+        rec.disconnect()
+    write_atomically(path, stream.read(flush=True) or b"")
+    return path
 
 
 def read_recording(path: str | os.PathLike[str]) -> RecordingContents:

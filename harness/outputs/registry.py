@@ -101,6 +101,7 @@ def write_outputs(
         summary_markdown=markdown(summary),
         signals=signals,
         case_hash=case_hash,
+        sampled=display.sampled,
     )
     for fmt in exports:
         write_exports(

@@ -10,12 +10,14 @@ import dataclasses
 import enum
 import hashlib
 import json
+import os
 from collections.abc import Callable, Iterable, Mapping
 
 from harness.core.case import Case, Scales, ScaledCase
 from harness.core.errors import OptionError
 from harness.core.schema import build_case, parse_assignments
 from harness.runs.base import Prepared, Run
+from harness.runs.data import load_data
 from harness.runs.registry import RUNNERS, Runner, runner_of
 from harness.solvers.mujoco.options import Integrator, MujocoOptions, check_cost
 
@@ -50,6 +52,7 @@ def prepare(
     integrator: Integrator | str = Integrator.RK4,
     dt: float | None = None,
     max_steps: int = MujocoOptions.max_steps,
+    compare_with: str | os.PathLike[str] | None = None,
     **choices: object,
 ) -> Prepared:
     """Validate a case and its options without importing MuJoCo.
@@ -66,6 +69,10 @@ def prepare(
         and timestep (tau units; None for the default rule).
     max_steps : int
         The most MuJoCo steps the run may take; a run estimated above it is refused.
+    compare_with : path-like or None
+        A trajectory file (CSV with a header, or NPZ) to compare as the source "data"
+        (`harness.runs.data`). It is read and checked here, before anything is computed, and
+        travels in ``prepared.data``; the case, its hash and the output name do not change.
     **choices
         The system's own options: ``msm_order`` ("second", "first") for the oscillator,
         ``variant`` ("printed", "corrected") for the pendulum.
@@ -92,6 +99,9 @@ def prepare(
     )
     prepared = runner.prepare(build_case(preset, values, schema), options)
     check_cost(prepared.t_end, prepared.timestep, mujoco)
+    if compare_with is not None:
+        data = load_data(compare_with, system=runner.system, scales=prepared.scaled.scales, t_end=prepared.t_end)
+        prepared = dataclasses.replace(prepared, data=data)
     return prepared
 
 

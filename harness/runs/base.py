@@ -24,6 +24,7 @@ from harness.core.version import library_versions
 from harness.solvers.mujoco.options import MujocoOptions, Timestep
 
 if TYPE_CHECKING:
+    from harness.runs.data import ExternalData
     from harness.solvers.mujoco.engine import MujocoSolution
 
 
@@ -55,6 +56,11 @@ class Prepared(Protocol):
     @property
     def shortest_period(self) -> float:
         """The shortest period of the motion's linear modes: the unit of the display grid."""
+        ...
+
+    @property
+    def data(self) -> ExternalData | None:
+        """A data file to compare as a source (``compare_with``), read and checked; or None."""
         ...
 
 
@@ -89,12 +95,16 @@ class Display:
     log_errors : mapping of str to Trajectory
         log10 of the largest |error| in each grid bin, taken over the full-resolution
         comparison grid (`harness.compare.metrics.binned_log_error`).
+    sampled : tuple of str
+        Sources drawn on their own samples (data files): their trajectory, error and log error
+        are on their own times, not on ``grid``, and hold only the signals they have.
     """
 
     grid: np.ndarray
     trajectories: Mapping[str, Trajectory]
     errors: Mapping[str, Trajectory]
     log_errors: Mapping[str, Trajectory]
+    sampled: tuple[str, ...] = ()
 
 
 PreparedT = TypeVar("PreparedT", bound=Prepared)
@@ -135,7 +145,8 @@ class Run(Generic[PreparedT, DetailsT]):
         The validated case and options.
     solutions : mapping of str to Solution
         Every source's dense solution, by source name; "reference" and "mujoco" always, "msm"
-        where the MSM applies. Later sources join the same mapping.
+        where the MSM applies. Later computed sources join the same mapping; a data file,
+        which has no dense form, is in ``comparison.samples`` instead.
     comparison : Comparison
         Trajectories and errors on the common grid, and each source's metrics.
     flags : tuple of Flag
@@ -154,7 +165,8 @@ class Run(Generic[PreparedT, DetailsT]):
 
     @property
     def sources(self) -> tuple[str, ...]:
-        return tuple(self.solutions)
+        """The computed sources, then the sampled ones (a data file)."""
+        return tuple(self.solutions) + tuple(s for s in self.comparison.samples if s not in self.solutions)
 
     @property
     def trajectories(self) -> Mapping[str, Trajectory]:
@@ -165,7 +177,11 @@ class Run(Generic[PreparedT, DetailsT]):
         return cast("MujocoSolution", self.solutions["mujoco"])
 
     def display(self, signals: Sequence[str]) -> Display:
-        """The run on its `display_grid`; the metrics stay those of the full-resolution comparison."""
+        """The run on its `display_grid`; the metrics stay those of the full-resolution comparison.
+
+        A data file is drawn on its own samples, not interpolated: its error is the one its
+        metrics measure, sample by sample, and its log error is that error's, unbinned.
+        """
         grid = display_grid(self.prepared.t_end, self.prepared.shortest_period)
         trajectories = {source: solution.evaluate(grid) for source, solution in self.solutions.items()}
         reference = trajectories["reference"]
@@ -173,11 +189,23 @@ class Run(Generic[PreparedT, DetailsT]):
         log_errors = {
             source: binned_log_error(self.comparison.errors[source], grid, errors[source], signals) for source in errors
         }
-        return Display(grid=grid, trajectories=trajectories, errors=errors, log_errors=log_errors)
+        for source, samples in self.comparison.samples.items():
+            error = self.comparison.errors[source]
+            trajectories[source], errors[source] = samples, error
+            # Each sample is its own bin: the log of its own |error|, floored.
+            log_errors[source] = binned_log_error(error, samples.t, error, list(error.signals))
+        return Display(
+            grid=grid,
+            trajectories=trajectories,
+            errors=errors,
+            log_errors=log_errors,
+            sampled=tuple(self.comparison.samples),
+        )
 
     def export(self, signals: Sequence[str], grid: np.ndarray | None = None) -> RunExport:
-        """The signals of every source on ``grid`` (default: the comparison grid), the metrics
-        and the versions."""
+        """The signals of every computed source on ``grid`` (default: the comparison grid), the
+        metrics of every source (a data file's included, NaN where it has none) and the
+        versions. A data file's samples stay on their own times: ``comparison.samples``."""
         if grid is None:
             trajectories = self.comparison.trajectories
             t = self.comparison.grid

@@ -18,6 +18,7 @@ from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.trajectory import Solution
 from harness.core.validation import require_run_length
 from harness.runs.base import Run
+from harness.runs.data import ExternalData
 from harness.solvers.msm import oscillator as msm
 from harness.solvers.mujoco.options import MujocoOptions, Timestep, choose_timestep
 from harness.solvers.reference.oscillator import ReferenceSolution, solve_reference
@@ -42,7 +43,7 @@ class OscillatorOptions:
     Attributes
     ----------
     periods : float
-        Length of the run in exact (quadrature) periods, in (0, 10000].
+        Length of the run in exact (quadrature) periods, in [1, 10000].
     msm_order : msm.MsmOrder
         Second order (29)-(30) as printed, or the first-order truncation.
     mujoco : MujocoOptions
@@ -59,7 +60,8 @@ class OscillatorOptions:
 
 @dataclasses.dataclass(frozen=True)
 class PreparedOscillator:
-    """A validated case: initial state in both forms, the exact motion and the timestep."""
+    """A validated case: initial state in both forms, the exact motion and the timestep, and the
+    data file to compare with, if any (`harness.runs.data`)."""
 
     scaled: ScaledCase[OscillatorParams, AmplitudePhase | PositionVelocity]
     options: OscillatorOptions
@@ -69,6 +71,7 @@ class PreparedOscillator:
     turning: TurningPoint
     exact_period: float
     timestep: Timestep
+    data: ExternalData | None = None
 
     @property
     def t_end(self) -> float:
@@ -200,6 +203,7 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         first_period=prepared.exact_period,
         signals=SIGNALS,
         energy=functools.partial(OSCILLATOR.massless_energy, params),
+        data=(prepared.data.samples,) if prepared.data else (),
     )
     waveform_errors = None
     if waveform is not None:

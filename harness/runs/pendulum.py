@@ -17,13 +17,18 @@ import numpy as np
 
 from harness.compare.comparison import compare
 from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_length_flags
-from harness.compare.metrics import longitudinal_and_swing_periods, max_abs_difference
+from harness.compare.metrics import (
+    longitudinal_and_swing_periods,
+    max_abs_difference,
+    sampled_longitudinal_and_swing_periods,
+)
 from harness.core.case import ScaledCase
 from harness.core.errors import ParameterError
 from harness.core.springs import TurningPoint
 from harness.core.trajectory import Solution, Trajectory
 from harness.core.validation import require_run_length
 from harness.runs.base import Run
+from harness.runs.data import ExternalData
 from harness.solvers.msm.pendulum import (
     PendulumInversion,
     PendulumMsmSolution,
@@ -51,7 +56,7 @@ class PendulumOptions:
     Attributes
     ----------
     periods : float
-        Length of the run in linear swing periods 2 pi / w, in (0, 10000].
+        Length of the run in linear swing periods 2 pi / w, in [1, 10000].
     variant : Variant
         The reading of (41)-(43): printed (default) or corrected (ERRATA items 8-9).
     mujoco : MujocoOptions
@@ -67,7 +72,8 @@ class PendulumOptions:
 
 @dataclasses.dataclass(frozen=True)
 class PreparedPendulum:
-    """A validated pendulum case: its initial state, the MSM's inversion and the timestep."""
+    """A validated pendulum case: its initial state, the MSM's inversion and the timestep, and
+    the data file to compare with, if any (`harness.runs.data`)."""
 
     scaled: ScaledCase[PendulumParams, PendulumAmplitudes | PendulumState]
     options: PendulumOptions
@@ -76,6 +82,7 @@ class PreparedPendulum:
     msm_reason: str
     turning: TurningPoint
     timestep: Timestep
+    data: ExternalData | None = None
 
     @property
     def params(self) -> PendulumParams:
@@ -105,8 +112,9 @@ class PendulumDetails:
     Attributes
     ----------
     periods : dict
-        source -> {"z": T_z, "phi": T_phi} measured on each source, plus "msm_formula": the
-        MSM's own 2 pi/(Gamma1 + Gamma2) and 2 pi/(Gamma5 + Gamma6).
+        source -> {"z": T_z, "phi": T_phi} measured on each source (a data file's on its
+        samples, NaN where it lacks the signal), plus "msm_formula": the MSM's own
+        2 pi/(Gamma1 + Gamma2) and 2 pi/(Gamma5 + Gamma6).
     junction_residual : float
         The reference's largest violation of the balance (36) on the grid.
     waveform_errors : dict or None
@@ -176,6 +184,14 @@ def _flags(prepared: PreparedPendulum, reference_on_grid: Trajectory, periods, m
     return tuple(flags + divergence_flags(mujoco_solution.diverged_at))
 
 
+def with_total(samples: Trajectory) -> Trajectory:
+    """``samples`` with z = z1 + z2 (its definition) where both are present: a data file's z, for
+    its longitudinal period and amplitude (z is not a compared signal)."""
+    if "z" in samples.signals or not {"z1", "z2"} <= set(samples.signals):
+        return samples
+    return Trajectory(samples.source, samples.t, {**samples.signals, "z": samples["z1"] + samples["z2"]})
+
+
 def execute(prepared: PreparedPendulum) -> PendulumRun:
     """Run the reference, the MSM and MuJoCo on a prepared case and compare them."""
     from harness.solvers.mujoco.pendulum import simulate_pendulum
@@ -199,6 +215,7 @@ def execute(prepared: PreparedPendulum) -> PendulumRun:
         )
         sources.insert(0, msm_solution)
     grid = mujoco_solution.samples.t
+    data = (with_total(prepared.data.samples),) if prepared.data else ()
     comparison = compare(
         reference,
         sources,
@@ -207,8 +224,10 @@ def execute(prepared: PreparedPendulum) -> PendulumRun:
         signals=SIGNALS,
         energy=functools.partial(PENDULUM.massless_energy, params),
         position=PENDULUM.position,
+        data=data,
     )
     periods = {s.source: longitudinal_and_swing_periods(s) for s in (reference, *sources)}
+    periods.update({samples.source: sampled_longitudinal_and_swing_periods(samples) for samples in data})
     waveform_errors = None
     if msm_solution is not None:
         periods["msm_formula"] = {"z": msm_solution.longitudinal_period, "phi": msm_solution.swing_period}

@@ -53,6 +53,7 @@ import difflib
 import hashlib
 import json
 import math
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
@@ -62,6 +63,8 @@ from harness.runs.base import Prepared
 from harness.runs.registry import RUNNERS
 
 FORMAT_VERSION = 1
+#: An output name: a plain file name, never a path.
+OUTPUT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
 #: Keys of a spring in ``[[springs]]`` and the physical --set names they become, per position.
 SPRING_KEYS = ("law", "k", "Lambda", "L0")
 SPRING_LAWS = ("cubic",)
@@ -234,8 +237,8 @@ def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scen
     if preset is not None and preset not in schema.presets:
         raise _fail(source, "preset", f"must be one of {', '.join(schema.presets)}, got {preset!r}")
     name = document.get("name", default_name)
-    if not isinstance(name, str) or not name:
-        raise _fail(source, "name", f"must be a non-empty string, got {name!r}")
+    if not isinstance(name, str) or not OUTPUT_NAME.match(name):
+        raise _fail(source, "name", f"must be a plain file name (letters, digits, _ . + -), got {name!r}")
 
     parameters = _table(source, document, "parameters")
     body = _table(source, document, "body")

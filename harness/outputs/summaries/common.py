@@ -133,6 +133,53 @@ def run_fields(run: Run, *, recording: str | None, units: dict, **provenance_ext
     }
 
 
+def data_fields(run: Run, signals: Sequence[str], length_unit: str) -> dict:
+    """``{"compare_with": ...}``, what the run's data file was, or {} for a run without one (so
+    that such a run's summary keeps exactly its keys)."""
+    data = run.prepared.data
+    if data is None:
+        return {}
+    t = data.samples.t
+    return {
+        "compare_with": {
+            "path": data.path,
+            "source": data.source,
+            "format": data.format,
+            "time_column": data.time_column,
+            "units": (
+                f"tau, lengths in {length_unit}" if data.time_column == "tau" else "t_s [s], lengths in m (converted)"
+            ),
+            "samples": int(t.size),
+            "tau_first": float(t[0]),
+            "tau_last": float(t[-1]),
+            "signals": [name for name in signals if name in data.signals],
+            "missing_signals": [name for name in signals if name not in data.signals],
+            "ignored_columns": list(data.ignored),
+        }
+    }
+
+
+def data_note(data: dict) -> list[str]:
+    """What the data source is and what it cannot have (empty without one)."""
+    block = data.get("compare_with")
+    if not block:
+        return []
+    missing = block["missing_signals"]
+    lacks = f"n/a for {', '.join(missing)} (not in the file) and" if missing else "n/a for"
+    samples = f"{block['samples']} sample{'s' if block['samples'] != 1 else ''}"
+    return [
+        f"{block['source']}: {block['path']} ({block['format']}, {block['units']}), {samples} over "
+        f"tau in [{block['tau_first']:.6g}, {block['tau_last']:.6g}], compared with the reference at its own times; "
+        f"{lacks} the energy drift (no velocities); its periods are measured on its samples (linear crossings)"
+    ]
+
+
+def sampled_or_common(comparison: Comparison, source: str):
+    """A source's trajectory as the summaries read it: on the common grid, or a data file's
+    own samples."""
+    return comparison.samples[source] if source in comparison.samples else comparison.trajectories[source]
+
+
 def reference_amplitudes(comparison: Comparison, signals: Sequence[str]) -> dict[str, float | None]:
     """max |signal| of the reference over the run, per signal (for phi: the swing amplitude):
     what the relative errors are relative to."""
@@ -247,6 +294,7 @@ def common_notes(data: dict, *, msm_measured: str | None = None, mujoco_notes: S
         *integrator_note(provenance_["integrator"]),
         *mujoco_notes,
     ]
+    notes += data_note(data)
     notes += [f"FLAG {flag['kind']}: {flag['message']}" for flag in data["flags"]]
     if data["recording"]:
         notes.append(f"recording: {data['recording']}")

@@ -5,8 +5,10 @@ from __future__ import annotations
 import dataclasses
 
 from harness.outputs.summaries.common import (
+    STANDARD_SOURCES,
     Summary,
     common_notes,
+    data_fields,
     dominance_note,
     error_blocks,
     error_cell,
@@ -68,6 +70,8 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
             "msm_eq33": run.details.msm_period_eq33,
             "mujoco": number(metrics["mujoco"].period),
             "mujoco_predicted": run.details.mujoco_predicted_period,
+            # A data file's, measured on its samples.
+            **{s: number(metrics[s].period) for s in sources if s not in STANDARD_SOURCES},
         },
         "errors": errors,
         "first_period_errors": first_period_errors,
@@ -82,6 +86,7 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         "junction_residual": run.details.junction_residual,
         "msm_applicable": prepared.inversion.applicable,
         "msm_reason": prepared.inversion.reason,
+        **data_fields(run, SIGNALS, "L"),
         **run_fields(
             run,
             recording=recording,

@@ -9,6 +9,7 @@ import numpy as np
 from harness.outputs.summaries.common import (
     Summary,
     common_notes,
+    data_fields,
     error_blocks,
     error_cell,
     error_rows,
@@ -19,6 +20,7 @@ from harness.outputs.summaries.common import (
     reference_amplitudes,
     relative_block,
     run_fields,
+    sampled_or_common,
     si_periods,
     single_source_row,
     summary_sources,
@@ -61,7 +63,12 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
     scales, state = prepared.scaled.scales, prepared.state
     amplitudes_ref = reference_amplitudes(run.comparison, SIGNALS)
     waveform_errors = {"msm": per_signal(run.details.waveform_errors, SIGNALS)}
-    trajectories = run.comparison.trajectories
+
+    def amplitude(source: str, motion: str) -> float | None:
+        # max |z| or |phi|; None for a data file without the signal.
+        trajectory = sampled_or_common(run.comparison, source)
+        return number(np.max(np.abs(trajectory[motion]))) if motion in trajectory.signals else None
+
     data = {
         "system": "pendulum",
         "name": prepared.scaled.case.name,
@@ -85,8 +92,8 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
         # Every period in seconds, T_s = T_tau / omega (1 for a dimensionless case).
         "period_si": si_periods(period, scales.omega),
         "amplitude": {
-            "z": {source: number(np.max(np.abs(trajectories[source]["z"]))) for source in metrics},
-            "phi": {source: number(np.max(np.abs(trajectories[source]["phi"]))) for source in metrics},
+            "z": {source: amplitude(source, "z") for source in metrics},
+            "phi": {source: amplitude(source, "phi") for source in metrics},
         },
         "errors": errors,
         "first_period_errors": first_period_errors,
@@ -102,6 +109,7 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
             f"{prepared.inversion.reason}; {prepared.msm_reason}" if prepared.inversion.applicable else prepared.inversion.reason
         ),
         "notes": notes,
+        **data_fields(run, SIGNALS, "L_s"),
         **run_fields(
             run,
             recording=recording,

@@ -1,0 +1,50 @@
+"""The pytest plugin (issue 9, part 5), tried from a user's project with pytester."""
+
+from __future__ import annotations
+
+USER_TEST = """
+def test_fig2b_has_not_regressed(harness_check):
+    harness_check("case.toml")
+"""
+SCENARIO = 'format_version = 1\nsystem = "oscillator"\npreset = "fig2b"\n[run]\nperiods = 2\n'
+
+
+def test_the_fixture_checks_a_scenario_against_a_baseline_beside_the_test(pytester):
+    pytester.makepyfile(test_user=USER_TEST)
+    pytester.path.joinpath("case.toml").write_text(SCENARIO)
+    first = pytester.runpytest_subprocess("--harness-regen")
+    first.assert_outcomes(failed=1)  # a regeneration never passes
+    first.stdout.fnmatch_lines(["*baseline regenerated*"])
+    assert (pytester.path / "baselines" / "case.npz").exists()
+    pytester.runpytest_subprocess().assert_outcomes(passed=1)
+    # A model change, as a user's edit would make it, fails with the report.
+    pytester.path.joinpath("case.toml").write_text(SCENARIO.replace("[run]", "[parameters]\nalpha1 = 2.0\n[run]"))
+    changed = pytester.runpytest_subprocess()
+    changed.assert_outcomes(failed=1)
+    changed.stdout.fnmatch_lines(["*stale baseline*"])
+
+
+def test_a_folder_of_scenarios_is_collected_by_the_ini_option_and_no_other_toml(pytester):
+    pytester.makepyprojecttoml('[tool.pytest.ini_options]\nharness_scenarios = ["scenarios"]\n')
+    folder = pytester.mkdir("scenarios")
+    folder.joinpath("one.toml").write_text(SCENARIO)
+    folder.joinpath("two.toml").write_text(SCENARIO.replace("periods = 2", "periods = 1"))
+    pytester.path.joinpath("other.toml").write_text("not = 'a scenario'\n")
+    collected = pytester.runpytest_subprocess("--collect-only", "-q")
+    collected.stdout.fnmatch_lines(["*one.toml::one*", "*two.toml::two*"])
+    assert "pyproject" not in collected.stdout.str() and "other.toml" not in collected.stdout.str()
+    pytester.runpytest_subprocess("--harness-regen").assert_outcomes(failed=2)
+    pytester.runpytest_subprocess().assert_outcomes(passed=2)
+
+
+def test_the_plugin_imports_nothing_heavy_until_a_check_runs(pytester):
+    pytester.makepyfile(
+        test_light="""
+import sys
+
+def test_nothing_heavy_is_loaded():
+    assert "harness.pytest_plugin" in sys.modules  # registered through the pytest11 entry point
+    assert not {"mujoco", "numba", "rerun"} & set(sys.modules)
+"""
+    )
+    pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
