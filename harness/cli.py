@@ -25,8 +25,6 @@ EXIT_FAILED_TO_RUN = 3
 EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 EXIT_INTERRUPTED = 128 + signal.SIGINT
 EXIT_TERMINATED = 128 + signal.SIGTERM
-#: A plain file name: the output name of --name.
-OUTPUT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
 
 
 class Terminated(BaseException):
@@ -59,6 +57,14 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str):
         sys.stderr.write(f"harness: error: {message}\n")
         raise SystemExit(EXIT_INPUT_ERROR)
+
+
+def _whole_number(text: str) -> int:
+    """An int, also written as a float that is one (``1e7``)."""
+    value = float(text)
+    if not value.is_integer():
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}")
+    return int(value)
 
 
 def _add_set(parser: argparse.ArgumentParser, help_: str) -> None:
@@ -146,9 +152,9 @@ def _parser() -> argparse.ArgumentParser:
         parser_.add_argument(
             "--max-steps",
             dest="max_steps",
-            type=int,
+            type=_whole_number,
             default=MujocoOptions.max_steps,
-            help=f"refuse a run estimated above this many MuJoCo steps (default {MujocoOptions.max_steps:.0e})",
+            help=f"refuse a run estimated above this many MuJoCo steps (default {MujocoOptions.max_steps}, or 1e7)",
         )
         parser_.add_argument("--out", type=Path, default=Path("harness-out"), help="output directory (default ./harness-out)")
         parser_.add_argument(
@@ -213,6 +219,15 @@ def _check_output_directory(out: Path) -> None:
         raise OptionError(
             f"--out must be a writable directory, got {str(out)!r} ({str(existing)!r}: {error.strerror})"
         ) from None
+
+
+def _output_paths(out: Path, name: str, exports) -> list[Path]:
+    """The recording and the export files a run named ``name`` writes into ``out``."""
+    from harness.outputs.export import export_paths
+    from harness.outputs.summaries.common import STANDARD_SOURCES
+
+    sources = (*STANDARD_SOURCES, "data")
+    return [out / f"{name}.rrd", *(p for fmt in exports for p in export_paths(out, name, sources, fmt))]
 
 
 def _check_output_files(paths: list[Path]) -> None:
@@ -288,14 +303,21 @@ def _run_scenarios(args: argparse.Namespace) -> int:
 
     scenarios = resolve_scenarios(args.scenarios)
     _check_output_directory(args.out)
+    from harness.outputs.export import ExportFormat
+
+    exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
+    names = [scenario.name for scenario in scenarios]
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise OptionError(f"scenarios must have different names (their outputs), got {repeated[0]!r} more than once")
     prepared_runs = []
     for scenario, extra in zip(scenarios, _scenario_overrides(scenarios, args.assignments)):
         # every scenario is validated before any is computed
         prepared = scenario.prepare(extra)
-        path = args.out / f"{scenario.name}.rrd"
-        _check_output_files([path])
-        _check_name_is_free(path, case_hash(prepared), force=args.force)
-        prepared_runs.append((scenario, prepared, path))
+        paths = _output_paths(args.out, scenario.name, exports)
+        _check_output_files(paths)
+        _check_name_is_free(paths[0], case_hash(prepared), force=args.force)
+        prepared_runs.append((scenario, prepared, paths[0]))
     summaries = [_execute_and_write(prepared, args, name=s.name, path=path) for s, prepared, path in prepared_runs]
     if args.json:
         print(json.dumps(summaries[0] if len(summaries) == 1 else summaries, indent=2, allow_nan=False))
@@ -371,8 +393,10 @@ def _execute_and_write(prepared, args: argparse.Namespace, *, name: str, path: P
 
 
 def _run(args: argparse.Namespace) -> int:
-    from harness.outputs.export import ExportFormat, export_paths
+    from harness.outputs.export import ExportFormat
     from harness.runs.api import case_hash, output_name, prepare
+
+    from harness.runs.scenario import OUTPUT_NAME
 
     if args.name is not None and not OUTPUT_NAME.match(args.name):
         raise OptionError(f"--name must be a plain file name (letters, digits, _ . + -), got {args.name!r}")
@@ -393,8 +417,7 @@ def _run(args: argparse.Namespace) -> int:
     name = args.name or output_name(prepared)
     path = args.out / f"{name}.rrd"
     exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
-    sources = ("reference", "msm", "mujoco")
-    _check_output_files([path, *(p for fmt in exports for p in export_paths(args.out, name, sources, fmt))])
+    _check_output_files(_output_paths(args.out, name, exports))
     identity = case_hash(prepared)
     if args.name is not None:
         _check_name_is_free(path, identity, force=args.force)
@@ -448,14 +471,14 @@ def _is_scenario_run(argv: list[str]) -> bool:
 def _dispatch(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        if _is_scenario_run(argv):
-            args = _scenario_parser().parse_args(argv[1:])
-            args.command = "run-scenarios"
-        else:
-            args = _parser().parse_args(argv)
-    except SystemExit as exit_:  # usage errors (already reported in one line) and --help
-        return int(exit_.code or 0)
-    try:
+        try:
+            if _is_scenario_run(argv):
+                args = _scenario_parser().parse_args(argv[1:])
+                args.command = "run-scenarios"
+            else:
+                args = _parser().parse_args(argv)
+        except SystemExit as exit_:  # usage errors (already reported in one line) and --help
+            return int(exit_.code or 0)
         commands = {"run": _run, "run-scenarios": _run_scenarios, "baseline": _baseline, "check": _check}
         return {**commands, "view": _view, "bench": _bench}[args.command](args)
     except HarnessInputError as error:
@@ -469,7 +492,9 @@ def _dispatch(argv: list[str] | None) -> int:
         return EXIT_TERMINATED
     except BrokenPipeError:
         # The reader went away: say nothing more, and let no later flush fail at exit.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
         return EXIT_BROKEN_PIPE
     except OSError as error:
         where = f" {error.filename}" if error.filename else ""

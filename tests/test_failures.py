@@ -303,3 +303,40 @@ def test_a_long_run_shows_progress_on_a_terminal(tmp_path):
     os.close(primary)
     assert process.returncode == 0
     assert b"MuJoCo" in seen and b"step" in seen, seen[-500:]
+
+
+def test_a_failed_export_leaves_neither_the_exports_nor_the_recording(tmp_path, capsys, monkeypatch):
+    from harness.outputs import files
+
+    real = files.os.replace
+    calls = []
+
+    def full_at_the_third(src, dst):
+        calls.append(dst)
+        if len(calls) == 3:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(src, dst)
+
+    monkeypatch.setattr(files.os, "replace", full_at_the_third)
+    assert main(["run", "oscillator", "--periods", "1", "--export", "csv", "--out", str(tmp_path)]) == 1
+    line = _one_line(capsys.readouterr().err)
+    assert "No space left on device" in line and ".csv" in line  # the file is named
+    assert _files(tmp_path) == []
+
+
+def test_a_diverged_mujoco_run_is_not_drawn_past_its_end():
+    import dataclasses
+
+    from harness.runs.api import execute, prepare
+    from harness.solvers.mujoco.options import STABILITY_LIMIT, Integrator, Timestep
+
+    base = prepare("fig2b", periods=1)
+    limit = STABILITY_LIMIT[Integrator.RK4] / base.timestep.omega_j_max
+    # 1.3 x the limit, past what prepare accepts: the run diverges near tau = 0.17 (measured).
+    unstable = Timestep(1.3 * limit, limit, base.timestep.omega_j_max, Integrator.RK4)
+    run = execute(dataclasses.replace(base, timestep=unstable))
+    assert run.mujoco.diverged_at is not None
+    display = run.display(("z1", "z2", "x"))
+    beyond = display.grid > run.mujoco.t_end
+    assert beyond.any() and np.all(np.isnan(display.trajectories["mujoco"]["x"][beyond]))
+    assert np.all(np.isfinite(display.trajectories["reference"]["x"]))

@@ -129,3 +129,18 @@ def test_a_scenario_names_a_preset_a_file_or_a_folder(tmp_path):
     _write(tmp_path, HEADER, "b.toml")
     names = [s.name for s in resolve_scenarios(["fig6", str(tmp_path), str(tmp_path / "a.toml")])]
     assert names == ["fig6", "a", "b", "a"]
+
+
+def test_a_scenario_names_its_sources_and_a_data_file_beside_it(tmp_path, capsys):
+    exported = tmp_path / "exported"
+    assert main(["run", "oscillator", "--periods", "2", "--export", "csv", "--out", str(exported)]) == 0
+    capsys.readouterr()
+    reference = next(exported.glob("*.reference.csv"))
+    (tmp_path / "rig.csv").write_bytes(reference.read_bytes())
+    text = HEADER + f'[run]\nperiods = 2\nsources = ["reference", "mujoco"]\ncompare_with = "rig.csv"\n'
+    summary = _run_json(["run", str(_write(tmp_path, text)), "--out", str(tmp_path / "out"), "--json"], capsys)
+    assert summary["sources"] == ["reference", "mujoco", "data"]
+    assert summary["errors"]["msm"]["x"] is None and summary["errors"]["data"]["x"] == 0.0
+    bad = _write(tmp_path, HEADER + '[run]\nsources = ["msm"]\n', "bad.toml")
+    assert main(["run", str(bad), "--out", str(tmp_path / "bad")]) == 2
+    assert "run.sources: sources must include reference and mujoco" in capsys.readouterr().err

@@ -58,8 +58,16 @@ def write_exports(
     signals: Sequence[str],
     fmt: ExportFormat,
 ) -> list[Path]:
-    """Write one file per source (each atomically); return their paths."""
+    """Write one file per source, each atomically and all or none; return their paths."""
     paths = export_paths(directory, name, list(trajectories), fmt)
-    for path, (source, trajectory) in zip(paths, trajectories.items()):
-        write_atomically(path, _encode(export_columns(trajectory, errors.get(source), signals), fmt))
+    contents = [_encode(export_columns(t, errors.get(source), signals), fmt) for source, t in trajectories.items()]
+    done = []
+    try:
+        for path, data in zip(paths, contents):
+            write_atomically(path, data)
+            done.append(path)
+    except BaseException:
+        for path in done:  # all of them or none
+            path.unlink(missing_ok=True)
+        raise
     return paths

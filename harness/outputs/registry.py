@@ -92,19 +92,27 @@ def write_outputs(
     signals = SYSTEMS[run.system].signals
     display = run.display(signals)
     summary = summarize(run, recording=str(path))
-    write_recording(
-        path,
-        title=title,
-        trajectories=display.trajectories,
-        errors=display.log_errors,
-        scene=OUTPUTS[run.system].scene(run),
-        summary_markdown=markdown(summary),
-        signals=signals,
-        case_hash=case_hash,
-        sampled=display.sampled,
-    )
-    for fmt in exports:
-        write_exports(
-            path.parent, path.stem, trajectories=display.trajectories, errors=display.errors, signals=signals, fmt=fmt
+    written: list[Path] = []
+    try:
+        # The exports first, the recording last: a failure in between removes what was written,
+        # so a run leaves all of its outputs or none.
+        for fmt in exports:
+            written += write_exports(
+                path.parent, path.stem, trajectories=display.trajectories, errors=display.errors, signals=signals, fmt=fmt
+            )
+        write_recording(
+            path,
+            title=title,
+            trajectories=display.trajectories,
+            errors=display.log_errors,
+            scene=OUTPUTS[run.system].scene(run),
+            summary_markdown=markdown(summary),
+            signals=signals,
+            case_hash=case_hash,
+            sampled=display.sampled,
         )
+    except BaseException:
+        for written_path in written:
+            written_path.unlink(missing_ok=True)
+        raise
     return summary

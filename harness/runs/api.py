@@ -11,7 +11,7 @@ import enum
 import hashlib
 import json
 import os
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 from harness.core.case import Case, Scales, ScaledCase
 from harness.core.errors import OptionError
@@ -43,6 +43,28 @@ def _choice(name: str, kind: type[enum.Enum], value: object) -> enum.Enum:
         raise OptionError(f"{name} must be one of {allowed}, got {value!r}") from None
 
 
+#: The sources a run can have, in their order; "data" comes from ``compare_with``.
+SOURCES = ("reference", "msm", "mujoco")
+#: The sources every run has.
+REQUIRED_SOURCES = ("reference", "mujoco")
+
+
+def _with_msm(sources: Sequence[str]) -> bool:
+    """Whether ``sources`` (checked) includes the MSM."""
+    if isinstance(sources, str) or not all(isinstance(s, str) for s in sources):
+        raise OptionError(f"sources must be a list of {', '.join(SOURCES)}, got {sources!r}")
+    unknown = [s for s in sources if s not in SOURCES]
+    if unknown:
+        raise OptionError(f"sources must be among {', '.join(SOURCES)} (data comes from compare_with), got {unknown[0]!r}")
+    missing = [s for s in REQUIRED_SOURCES if s not in sources]
+    if missing:
+        raise OptionError(
+            f"sources must include {' and '.join(REQUIRED_SOURCES)} (the reference is what every source is measured "
+            f"against; MuJoCo's steps are the comparison's grid), got {list(sources)}"
+        )
+    return "msm" in sources
+
+
 def prepare(
     target: str,
     *,
@@ -53,6 +75,7 @@ def prepare(
     dt: float | None = None,
     max_steps: int = MujocoOptions.max_steps,
     compare_with: str | os.PathLike[str] | None = None,
+    sources: Sequence[str] = SOURCES,
     **choices: object,
 ) -> Prepared:
     """Validate a case and its options without importing MuJoCo.
@@ -73,6 +96,10 @@ def prepare(
         A trajectory file (CSV with a header, or NPZ) to compare as the source "data"
         (`harness.runs.data`). It is read and checked here, before anything is computed, and
         travels in ``prepared.data``; the case, its hash and the output name do not change.
+    sources : sequence of str
+        The sources to run: "reference" and "mujoco" always (the reference is what every source
+        is measured against; MuJoCo's steps are the comparison's full-resolution grid), "msm"
+        if listed (default: all three).
     **choices
         The system's own options: ``msm_order`` ("second", "first") for the oscillator,
         ``variant`` ("printed", "corrected") for the pendulum.
@@ -89,13 +116,18 @@ def prepare(
             f"options of {runner.system.name} must be among {', '.join(runner.choices) or 'none'}, got {', '.join(unknown)}"
         )
     schema = runner.system.schema
+    if isinstance(overrides, str):
+        raise OptionError(f"overrides must be a mapping or a list of NAME=VALUE strings, got the string {overrides!r}")
     if isinstance(overrides, Mapping):
         values = parse_assignments([f"{name}={value}" for name, value in overrides.items()], schema)
     else:
         values = parse_assignments(list(overrides), schema)
     mujoco = MujocoOptions(mu=mu, integrator=_choice("integrator", Integrator, integrator), dt=dt, max_steps=max_steps)
     options = runner.make_options(
-        periods, mujoco, **{name: _choice(name, runner.choices[name], value) for name, value in choices.items()}
+        periods,
+        mujoco,
+        msm=_with_msm(sources),
+        **{name: _choice(name, runner.choices[name], value) for name, value in choices.items()},
     )
     prepared = runner.prepare(build_case(preset, values, schema), options)
     check_cost(prepared.t_end, prepared.timestep, mujoco)
@@ -130,7 +162,10 @@ def _identity(scaled: ScaledCase, options: object) -> dict:
         return value
 
     case = scaled.case
-    return {"params": plain(case.params), "initial": plain(case.initial), "scales": plain(scaled.scales), "options": plain(options)}
+    resolved = plain(options)
+    # The step limit guards the cost; it changes no number, so it is not part of the case.
+    resolved["mujoco"].pop("max_steps", None)
+    return {"params": plain(case.params), "initial": plain(case.initial), "scales": plain(scaled.scales), "options": resolved}
 
 
 def case_hash(prepared: Prepared) -> str:

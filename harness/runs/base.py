@@ -80,6 +80,21 @@ def display_grid(t_end: float, shortest_period: float) -> np.ndarray:
     return np.linspace(0.0, t_end, max(points, 2))
 
 
+def evaluate_within(solution: Solution, t: np.ndarray) -> Trajectory:
+    """``solution`` at the times ``t``, NaN past its own end: a diverged MuJoCo run is cut
+    there, and its Hermite splines must not be extrapolated into made-up motion."""
+    inside = t <= solution.t_end
+    if inside.all():
+        return solution.evaluate(t)
+    valid = solution.evaluate(t[inside])
+    signals = {}
+    for name, values in valid.signals.items():
+        column = np.full(t.shape, np.nan)
+        column[inside] = values
+        signals[name] = column
+    return Trajectory(valid.source, t, signals)
+
+
 @dataclasses.dataclass(frozen=True)
 class Display:
     """A run on its display grid: what recordings and exports hold.
@@ -183,7 +198,7 @@ class Run(Generic[PreparedT, DetailsT]):
         metrics measure, sample by sample, and its log error is that error's, unbinned.
         """
         grid = display_grid(self.prepared.t_end, self.prepared.shortest_period)
-        trajectories = {source: solution.evaluate(grid) for source, solution in self.solutions.items()}
+        trajectories = {source: evaluate_within(solution, grid) for source, solution in self.solutions.items()}
         reference = trajectories["reference"]
         errors = {s: difference(trajectories[s], reference, signals) for s in trajectories if s != "reference"}
         log_errors = {
@@ -211,7 +226,7 @@ class Run(Generic[PreparedT, DetailsT]):
             t = self.comparison.grid
         else:
             t = np.asarray(grid, dtype=float)
-            trajectories = {source: solution.evaluate(t) for source, solution in self.solutions.items()}
+            trajectories = {source: evaluate_within(solution, t) for source, solution in self.solutions.items()}
         values = {f"{source}/{name}": trajectory[name] for source, trajectory in trajectories.items() for name in signals}
         metrics: dict[str, float] = {}
         for source, measured in self.comparison.metrics.items():

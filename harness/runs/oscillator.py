@@ -48,11 +48,14 @@ class OscillatorOptions:
         Second order (29)-(30) as printed, or the first-order truncation.
     mujoco : MujocoOptions
         Junction mass, integrator and timestep of the MuJoCo run.
+    msm : bool
+        Whether the MSM is among the sources (a scenario's ``run.sources`` may leave it out).
     """
 
     periods: float = 10.0
     msm_order: msm.MsmOrder = msm.MsmOrder.SECOND
     mujoco: MujocoOptions = MujocoOptions()
+    msm: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "periods", require_run_length(self.periods))
@@ -148,7 +151,7 @@ def _flags(prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform
     )
     if not prepared.inversion.applicable:
         flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}"))
-    else:
+    elif msm_solution is not None:
         period_error = abs(msm_solution.period - prepared.exact_period) / prepared.exact_period
         waveform_error = waveform_errors["x"] / prepared.turning.x
         if period_error > MSM_POOR_PERIOD_ERROR or waveform_error > MSM_POOR_WAVEFORM_ERROR:
@@ -189,7 +192,7 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
     )
     sources: list[Solution] = [mujoco_solution]
     msm_solution = waveform = None
-    if prepared.inversion.applicable:
+    if prepared.inversion.applicable and options.msm:
         msm_solution = msm.MsmSolution.of(
             params, prepared.inversion.amplitude, t_end=prepared.t_end, order=options.msm_order
         )

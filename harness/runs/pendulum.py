@@ -39,7 +39,7 @@ from harness.solvers.msm.pendulum import (
 )
 from harness.solvers.mujoco.options import MujocoOptions, Timestep, choose_timestep
 from harness.solvers.reference.pendulum import solve_pendulum_reference
-from harness.systems.pendulum.equations import turning_point
+from harness.systems.pendulum.equations import linear_periods, turning_point
 from harness.systems.pendulum.params import PendulumAmplitudes, PendulumParams, PendulumState
 from harness.systems.registry import PENDULUM
 
@@ -60,11 +60,14 @@ class PendulumOptions:
     variant : Variant
         The reading of (41)-(43): printed (default) or corrected (ERRATA items 8-9).
     mujoco : MujocoOptions
+    msm : bool
+        Whether the MSM is among the sources (a scenario's ``run.sources`` may leave it out).
     """
 
     periods: float = 10.0
     variant: Variant = Variant.PRINTED
     mujoco: MujocoOptions = MujocoOptions()
+    msm: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "periods", require_run_length(self.periods))
@@ -99,10 +102,8 @@ class PreparedPendulum:
 
     @property
     def shortest_period(self) -> float:
-        """The shorter linear period: longitudinal 2 pi sqrt(X'(w^2)) or swing 2 pi / w."""
-        chain = self.params.chain
-        longitudinal = 2.0 * math.pi * math.sqrt(chain.compliance(chain.elongations(self.params.static_force)))
-        return min(longitudinal, self.swing_period)
+        """The shorter linear period, longitudinal or swing (`linear_periods`)."""
+        return min(linear_periods(self.params.chain, self.params.w))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,6 +165,8 @@ def _flags(prepared: PreparedPendulum, reference_on_grid: Trajectory, periods, m
     swing = float(np.max(np.abs(reference_on_grid["phi"])))
     if not prepared.inversion.applicable:
         flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}"))
+    elif "msm" not in periods:  # not among the sources
+        pass
     elif swing >= math.pi:
         flags.append(
             Flag(
@@ -209,7 +212,7 @@ def execute(prepared: PreparedPendulum) -> PendulumRun:
     )
     sources: list[Solution] = [mujoco_solution]
     msm_solution = None
-    if prepared.inversion.applicable:
+    if prepared.inversion.applicable and prepared.options.msm:
         msm_solution = PendulumMsmSolution.of(
             params, prepared.inversion.amplitudes, t_end=t_end, variant=prepared.options.variant
         )

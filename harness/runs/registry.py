@@ -27,7 +27,7 @@ class Runner:
     choices : mapping of str to enum type
         The system's own run options beyond the shared ones (periods, MuJoCo), each an enum.
     make_options : callable
-        (periods, MujocoOptions, **choices) -> the system's options dataclass.
+        (periods, MujocoOptions, msm=bool, **choices) -> the system's options dataclass.
     prepare : callable
         (ScaledCase, options) -> prepared run; raises `harness.core.errors.HarnessInputError`.
     execute : callable
@@ -48,8 +48,8 @@ RUNNERS: Mapping[str, Runner] = {
     OSCILLATOR.name: Runner(
         system=OSCILLATOR,
         choices={"msm_order": MsmOrder},
-        make_options=lambda periods, mujoco, msm_order=MsmOrder.SECOND: oscillator.OscillatorOptions(
-            periods=periods, msm_order=msm_order, mujoco=mujoco
+        make_options=lambda periods, mujoco, msm=True, msm_order=MsmOrder.SECOND: oscillator.OscillatorOptions(
+            periods=periods, msm_order=msm_order, mujoco=mujoco, msm=msm
         ),
         prepare=oscillator.prepare,
         execute=oscillator.execute,
@@ -58,8 +58,8 @@ RUNNERS: Mapping[str, Runner] = {
     PENDULUM.name: Runner(
         system=PENDULUM,
         choices={"variant": Variant},
-        make_options=lambda periods, mujoco, variant=Variant.PRINTED: pendulum.PendulumOptions(
-            periods=periods, variant=variant, mujoco=mujoco
+        make_options=lambda periods, mujoco, msm=True, variant=Variant.PRINTED: pendulum.PendulumOptions(
+            periods=periods, variant=variant, mujoco=mujoco, msm=msm
         ),
         prepare=pendulum.prepare,
         execute=pendulum.execute,

@@ -33,6 +33,8 @@ A scenario (``format_version = 1``)::
     dt = 0.001
     max_steps = 10000000
     msm_order = "second"             # oscillator; pendulum: variant = "printed"
+    sources = ["reference", "msm", "mujoco"]   # the MSM may be left out
+    compare_with = "rig.csv"         # a trajectory file, beside the scenario: the source "data"
 
     [tolerances]                     # for `harness check` (all optional)
     abs = 1e-9
@@ -75,6 +77,8 @@ RUN_KEYS: Mapping[str, tuple[type, ...]] = {
     "integrator": (str,),
     "dt": (int, float),
     "max_steps": (int,),
+    "sources": (list,),
+    "compare_with": (str,),
 }
 #: ``[tolerances]`` keys and their allowed ranges (lower bound, inclusive or not).
 TOLERANCE_KEYS: Mapping[str, tuple[float, bool]] = {
@@ -270,6 +274,9 @@ def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scen
             expected = " or ".join(t.__name__ for t in types)
             raise _fail(source, f"run.{key}", f"must be a {expected}, got {value!r} ({type(value).__name__})")
         options[key] = value
+    if "compare_with" in options and source.endswith(".toml"):
+        # A data file named in a scenario is found beside the scenario.
+        options["compare_with"] = str(Path(source).parent / options["compare_with"])
 
     tolerances_table = _table(source, document, "tolerances")
     _check_keys(source, "tolerances", tolerances_table, tuple(TOLERANCE_KEYS))

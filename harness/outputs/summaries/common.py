@@ -21,7 +21,7 @@ import numpy as np
 
 from harness.compare.comparison import Comparison
 from harness.core.case import Scales
-from harness.core.version import __version__
+from harness.core.version import library_versions
 from harness.runs.base import Run
 from harness.solvers.mujoco.options import MujocoOptions, Timestep
 
@@ -89,15 +89,8 @@ def error_blocks(comparison: Comparison, signals: Sequence[str], sources: Sequen
 
 
 def provenance(*, timestep: Timestep, mujoco_options: MujocoOptions, scales: Scales, units: dict, **extra) -> dict:
-    import mujoco
-    import numpy
-    import scipy
-
     return {
-        "harness": __version__,
-        "mujoco": mujoco.__version__,
-        "numpy": numpy.__version__,
-        "scipy": scipy.__version__,
+        **library_versions(),
         "python": platform.python_version(),
         "integrator": timestep.integrator.value,
         "h": timestep.h,
@@ -115,6 +108,7 @@ def run_fields(run: Run, *, recording: str | None, units: dict, **provenance_ext
     and its provenance (``provenance_extra`` adds the system's own entries)."""
     prepared = run.prepared
     return {
+        "sources": list(run.sources),
         "fast_mode_amplitude": number(run.mujoco.fast_mode_amplitude),
         "mujoco_diverged_at": run.mujoco.diverged_at,
         "flags": [{"kind": f.kind.value, "message": f.message} for f in run.flags],
@@ -285,6 +279,8 @@ def common_notes(data: dict, *, msm_measured: str | None = None, mujoco_notes: S
     ``mujoco_notes`` follow the MuJoCo line."""
     provenance_ = data["provenance"]
     msm_line = f"MSM: {'applicable' if data['msm_applicable'] else 'NOT applicable'} ({data['msm_reason']})"
+    if data["msm_applicable"] and "msm" not in data["sources"]:
+        msm_line = "MSM: not run (left out of the sources)"
     if msm_measured and any(flag["kind"] == "msm_poor" for flag in data["flags"]):
         msm_line += f"; measured poor: {msm_measured}"
     notes = [

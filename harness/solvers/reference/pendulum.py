@@ -19,7 +19,7 @@ import numpy as np
 from harness.core.springs import SeriesChain
 from harness.core.trajectory import Trajectory
 from harness.solvers.reference.driver import MIN_STEPS_PER_PERIOD, REFERENCE_RTOL, integrate_dop853
-from harness.systems.pendulum.equations import energy, reduced_rhs
+from harness.systems.pendulum.equations import energy, linear_periods, reduced_rhs
 from harness.systems.pendulum.params import PendulumParams, PendulumState, natural_length_unit
 
 
@@ -106,10 +106,8 @@ def solve_chain_pendulum(
     # One absolute scale for all four components: the chain force never drops far below the
     # weight w^2 in a swinging motion, and the others are measured by their initial sizes.
     scale = max(abs(force0), static_force, abs(state.v0), abs(state.phi0), abs(state.omega0))
-    # The step cap counts steps per the shorter linearised period, longitudinal 2 pi sqrt(X'(w^2))
-    # (at most 2 pi, hardening springs) or swing 2 pi / w.
-    longitudinal = 2.0 * math.pi * math.sqrt(chain.compliance(chain.elongations(static_force)))
-    max_step = min(longitudinal, 2.0 * math.pi / w) / MIN_STEPS_PER_PERIOD
+    # The step cap counts steps per the shorter linearised period.
+    max_step = min(linear_periods(chain, w)) / MIN_STEPS_PER_PERIOD
     dense, nfev = integrate_dop853(
         reduced_rhs(chain, w, rest_radius), y0, t_end, rtol=rtol, atol=rtol * scale, max_step=max_step
     )

@@ -83,6 +83,12 @@ def energy(
     return kinetic + junction + chain.potential(total_elongations) - w2 * (radius + mu * junction_radius) * _cos(phi)
 
 
+def linear_periods(chain: SeriesChain, w: float) -> tuple[float, float]:
+    """(longitudinal, swing) periods of small motions about the static point: 2 pi sqrt(X'(w^2))
+    (at most 2 pi, hardening springs) and 2 pi / w."""
+    return 2.0 * math.pi * math.sqrt(chain.compliance(chain.elongations(w * w))), 2.0 * math.pi / w
+
+
 def reduced_rhs(chain: SeriesChain, w: float, rest_radius: float) -> Callable[[float, np.ndarray], list[float]]:
     """The right-hand side of (34)-(36) in the state (F, v, phi, omega), for `scipy.integrate.solve_ivp`.
 
