@@ -11,6 +11,7 @@ import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from harness.core.errors import HarnessInputError, OptionError
 from harness.core.version import __version__
@@ -18,6 +19,10 @@ from harness.solvers.msm.oscillator import MsmOrder
 from harness.solvers.msm.pendulum import Variant
 from harness.solvers.mujoco.options import Integrator, MujocoOptions
 from harness.systems.registry import OSCILLATOR, PENDULUM
+
+if TYPE_CHECKING:
+    from harness.outputs.summaries.common import Summary
+    from harness.runs.base import Prepared
 
 EXIT_FAILURE = 1
 EXIT_INPUT_ERROR = 2
@@ -318,9 +323,11 @@ def _run_scenarios(args: argparse.Namespace) -> int:
         _check_output_files(paths)
         _check_name_is_free(paths[0], case_hash(prepared), force=args.force)
         prepared_runs.append((scenario, prepared, paths[0]))
+    from harness.outputs.summaries.common import to_json
+
     summaries = [_execute_and_write(prepared, args, name=s.name, path=path) for s, prepared, path in prepared_runs]
     if args.json:
-        print(json.dumps(summaries[0] if len(summaries) == 1 else summaries, indent=2, allow_nan=False))
+        print(to_json(summaries[0]) if len(summaries) == 1 else json.dumps([s.data for s in summaries], indent=2, allow_nan=False))
     sys.stdout.flush()
     return 0
 
@@ -373,8 +380,8 @@ def _check(args: argparse.Namespace) -> int:
     return exit_status(checks)
 
 
-def _execute_and_write(prepared, args: argparse.Namespace, *, name: str, path: Path) -> dict:
-    """Run, write the outputs and print the table (on stderr under --json); return the JSON data."""
+def _execute_and_write(prepared: Prepared, args: argparse.Namespace, *, name: str, path: Path) -> Summary:
+    """Run, write the outputs and print the table (on stderr under --json); return the summary."""
     from harness.outputs.export import ExportFormat
     from harness.outputs.registry import write_outputs
     from harness.outputs.summaries.common import text_table
@@ -389,7 +396,7 @@ def _execute_and_write(prepared, args: argparse.Namespace, *, name: str, path: P
     exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
     summary = write_outputs(run, path, title=name, case_hash=case_hash(prepared), exports=exports)
     print(text_table(summary), file=sys.stderr if args.json else sys.stdout)
-    return summary.data
+    return summary
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -421,9 +428,11 @@ def _run(args: argparse.Namespace) -> int:
     identity = case_hash(prepared)
     if args.name is not None:
         _check_name_is_free(path, identity, force=args.force)
-    data = _execute_and_write(prepared, args, name=name, path=path)
+    from harness.outputs.summaries.common import to_json
+
+    summary = _execute_and_write(prepared, args, name=name, path=path)
     if args.json:
-        print(json.dumps(data, indent=2, allow_nan=False))
+        print(to_json(summary))
     sys.stdout.flush()
     return 0
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import warnings
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -176,6 +176,24 @@ def write_recording(
     for source in sampled:
         _check_own_grid(trajectories[source], errors.get(source), signals)
     scene_source = REFERENCE if REFERENCE in trajectories else next(iter(trajectories))
+    def log(rec: rr.RecordingStream) -> rrb.Blueprint:
+        series_paths = log_series(rec, trajectories, signals)
+        error_paths = log_errors(rec, errors, signals)
+        scene_paths = log_scene(rec, scene, trajectories[scene_source])
+        summary_path = log_summary(rec, summary_markdown)
+        if case_hash is not None:
+            rec.log(CASE_PATH, rr.AnyValues(case_hash=case_hash), static=True)
+        t = trajectories[scene_source].t
+        return build_blueprint(series_paths, error_paths, scene_paths, summary_path, t_range=(float(t[0]), float(t[-1])))
+
+    write_atomically(path, recording_bytes(title, log))
+    return path
+
+
+def recording_bytes(title: str, log: Callable[[rr.RecordingStream], rrb.Blueprint]) -> bytes:
+    """The bytes of a recording named ``title``: ``log`` logs into the stream and returns its
+    blueprint, which is sent as the active one (a blueprint the viewer cached for this
+    application id must not win)."""
     rec = rr.RecordingStream(APPLICATION_ID)
     stream = rec.binary_stream()
     try:
@@ -184,24 +202,18 @@ def write_recording(
         rec.set_log_time_enabled(False)
         rec.set_log_tick_enabled(False)
         rec.send_recording_name(title)
-        series_paths = log_series(rec, trajectories, signals)
-        error_paths = log_errors(rec, errors, signals)
-        scene_paths = log_scene(rec, scene, trajectories[scene_source])
-        summary_path = log_summary(rec, summary_markdown)
-        if case_hash is not None:
-            rec.log(CASE_PATH, rr.AnyValues(case_hash=case_hash), static=True)
-        t = trajectories[scene_source].t
-        # make_active: a blueprint cached by the viewer for this application id must not win.
-        rec.send_blueprint(
-            build_blueprint(series_paths, error_paths, scene_paths, summary_path, t_range=(float(t[0]), float(t[-1]))),
-            make_active=True,
-            make_default=True,
-        )
+        rec.send_blueprint(log(rec), make_active=True, make_default=True)
     finally:
         # Writes the footer; without it the bytes are a footerless "legacy" rrd.
         rec.disconnect()
-    write_atomically(path, stream.read(flush=True) or b"")
-    return path
+    return stream.read(flush=True) or b""
+
+
+def whole_run(start: float, end: float) -> rr.VisibleTimeRange:
+    """The visible range of a time-series view that opens on the whole run."""
+    return rr.VisibleTimeRange(
+        TIMELINE, start=rr.TimeRangeBoundary.absolute(seconds=start), end=rr.TimeRangeBoundary.absolute(seconds=end)
+    )
 
 
 def _check_common_grid(trajectories: Sequence[Trajectory], signals: Sequence[str]) -> None:
@@ -300,11 +312,7 @@ def build_blueprint(
     the whole run ``t_range`` when opened (not a window around the time cursor). The titles say
     how tau is drawn: on a duration timeline, as seconds.
     """
-    whole_run = rr.VisibleTimeRange(
-        TIMELINE,
-        start=rr.TimeRangeBoundary.absolute(seconds=t_range[0]),
-        end=rr.TimeRangeBoundary.absolute(seconds=t_range[1]),
-    )
+    visible = whole_run(*t_range)
 
     def plots(paths: Mapping[str, Sequence[str]], title: str) -> list[rrb.TimeSeriesView]:
         return [
@@ -312,7 +320,7 @@ def build_blueprint(
                 origin=_signal_root(entities[0]),
                 contents=list(entities),
                 name=title.format(signal=signal),
-                time_ranges=whole_run,
+                time_ranges=visible,
             )
             for signal, entities in paths.items()
             if entities
@@ -344,34 +352,22 @@ def write_tube_recording(
     path = Path(path)
     roles = sorted({role for values in series.values() for role in values})
     trajectories = {role: Trajectory(role, tau, {key: values[role] for key, values in series.items()}) for role in roles}
-    rec = rr.RecordingStream(APPLICATION_ID)
-    stream = rec.binary_stream()
-    try:
-        rec.set_log_time_enabled(False)
-        rec.set_log_tick_enabled(False)
-        rec.send_recording_name(title)
+    def log(rec: rr.RecordingStream) -> rrb.Blueprint:
         paths = log_series(rec, trajectories, list(series))
         summary_path = log_summary(rec, summary_markdown)
-        whole_run = rr.VisibleTimeRange(
-            TIMELINE,
-            start=rr.TimeRangeBoundary.absolute(seconds=float(tau[0])),
-            end=rr.TimeRangeBoundary.absolute(seconds=float(tau[-1])),
-        )
         views = [
-            rrb.TimeSeriesView(origin=_signal_root(entities[0]), contents=list(entities), name=f"{key} (tau shown as s)", time_ranges=whole_run)
+            rrb.TimeSeriesView(
+                origin=_signal_root(entities[0]),
+                contents=list(entities),
+                name=f"{key} (tau shown as s)",
+                time_ranges=whole_run(float(tau[0]), float(tau[-1])),
+            )
             for key, entities in paths.items()
         ]
-        rec.send_blueprint(
-            rrb.Blueprint(
-                rrb.Horizontal(rrb.Vertical(*views), rrb.TextDocumentView(origin=summary_path, contents=[summary_path], name="check")),
-                rrb.TimePanel(timeline=TIMELINE),
-            ),
-            make_active=True,
-            make_default=True,
-        )
-    finally:
-        rec.disconnect()
-    write_atomically(path, stream.read(flush=True) or b"")
+        document = rrb.TextDocumentView(origin=summary_path, contents=[summary_path], name="check")
+        return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*views), document), rrb.TimePanel(timeline=TIMELINE))
+
+    write_atomically(path, recording_bytes(title, log))
     return path
 
 

@@ -20,6 +20,7 @@ from harness.compare.flags import Flag
 from harness.compare.metrics import binned_log_error, difference
 from harness.core.case import ScaledCase
 from harness.core.trajectory import Solution, Trajectory
+from harness.core.validation import require_run_length
 from harness.core.version import library_versions
 from harness.solvers.mujoco.options import MujocoOptions, Timestep
 
@@ -28,14 +29,26 @@ if TYPE_CHECKING:
     from harness.solvers.mujoco.engine import MujocoSolution
 
 
-class RunOptions(Protocol):
-    """What every system's run options hold."""
+@dataclasses.dataclass(frozen=True)
+class RunOptions:
+    """What every system's run options hold; each system's options add their own choices.
 
-    @property
-    def periods(self) -> float: ...
+    Attributes
+    ----------
+    periods : float
+        Length of the run in the system's periods, in [1, 10000].
+    mujoco : MujocoOptions
+        Junction mass, integrator, timestep and step limit of the MuJoCo run.
+    msm : bool
+        Whether the MSM is among the sources (a scenario's ``run.sources`` may leave it out).
+    """
 
-    @property
-    def mujoco(self) -> MujocoOptions: ...
+    periods: float = 10.0
+    mujoco: MujocoOptions = MujocoOptions()
+    msm: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "periods", require_run_length(self.periods))
 
 
 class Prepared(Protocol):

@@ -16,11 +16,10 @@ from harness.core.case import ScaledCase
 from harness.core.errors import ParameterError
 from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.trajectory import Solution
-from harness.core.validation import require_run_length
-from harness.runs.base import Run
+from harness.runs.base import Run, RunOptions
 from harness.runs.data import ExternalData
 from harness.solvers.msm import oscillator as msm
-from harness.solvers.mujoco.options import MujocoOptions, Timestep, choose_timestep
+from harness.solvers.mujoco.options import Timestep, choose_timestep
 from harness.solvers.reference.oscillator import ReferenceSolution, solve_reference
 from harness.systems.oscillator import exact
 from harness.systems.oscillator.params import AmplitudePhase, OscillatorParams, PositionVelocity
@@ -37,28 +36,17 @@ MSM_POOR_WAVEFORM_ERROR = 0.05
 
 
 @dataclasses.dataclass(frozen=True)
-class OscillatorOptions:
-    """How to run an oscillator case.
+class OscillatorOptions(RunOptions):
+    """How to run an oscillator case: `RunOptions` (``periods`` counts exact, quadrature,
+    periods) and the MSM's order.
 
     Attributes
     ----------
-    periods : float
-        Length of the run in exact (quadrature) periods, in [1, 10000].
     msm_order : msm.MsmOrder
         Second order (29)-(30) as printed, or the first-order truncation.
-    mujoco : MujocoOptions
-        Junction mass, integrator and timestep of the MuJoCo run.
-    msm : bool
-        Whether the MSM is among the sources (a scenario's ``run.sources`` may leave it out).
     """
 
-    periods: float = 10.0
     msm_order: msm.MsmOrder = msm.MsmOrder.SECOND
-    mujoco: MujocoOptions = MujocoOptions()
-    msm: bool = True
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "periods", require_run_length(self.periods))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -26,8 +26,7 @@ from harness.core.case import ScaledCase
 from harness.core.errors import ParameterError
 from harness.core.springs import TurningPoint
 from harness.core.trajectory import Solution, Trajectory
-from harness.core.validation import require_run_length
-from harness.runs.base import Run
+from harness.runs.base import Run, RunOptions
 from harness.runs.data import ExternalData
 from harness.solvers.msm.pendulum import (
     PendulumInversion,
@@ -37,7 +36,7 @@ from harness.solvers.msm.pendulum import (
     initial_state,
     invert_initial_state,
 )
-from harness.solvers.mujoco.options import MujocoOptions, Timestep, choose_timestep
+from harness.solvers.mujoco.options import Timestep, choose_timestep
 from harness.solvers.reference.pendulum import solve_pendulum_reference
 from harness.systems.pendulum.equations import linear_periods, turning_point
 from harness.systems.pendulum.params import PendulumAmplitudes, PendulumParams, PendulumState
@@ -50,27 +49,17 @@ MSM_POOR_PERIOD_ERROR = 0.01
 
 
 @dataclasses.dataclass(frozen=True)
-class PendulumOptions:
-    """How to run a pendulum case.
+class PendulumOptions(RunOptions):
+    """How to run a pendulum case: `RunOptions` (``periods`` counts linear swing periods
+    2 pi / w) and the reading of (41)-(43).
 
     Attributes
     ----------
-    periods : float
-        Length of the run in linear swing periods 2 pi / w, in [1, 10000].
     variant : Variant
-        The reading of (41)-(43): printed (default) or corrected (ERRATA items 8-9).
-    mujoco : MujocoOptions
-    msm : bool
-        Whether the MSM is among the sources (a scenario's ``run.sources`` may leave it out).
+        Printed (default) or corrected (ERRATA items 8-9).
     """
 
-    periods: float = 10.0
     variant: Variant = Variant.PRINTED
-    mujoco: MujocoOptions = MujocoOptions()
-    msm: bool = True
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "periods", require_run_length(self.periods))
 
 
 @dataclasses.dataclass(frozen=True)
