@@ -9,7 +9,6 @@ from typing import Any, Protocol
 import numpy as np
 
 from harness.core.schema import CaseSchema
-from harness.core.springs import SeriesChain
 from harness.core.trajectory import Trajectory
 
 
@@ -21,8 +20,7 @@ class System(Protocol):
     3. ``signals``: the signals compared between sources; ``position``: the one whose zero
        crossings and extremes give the period and the amplitude;
     4. ``length_unit``: the unit of every length it reports;
-    5. ``chain(params)``: its springs in series (`SeriesChain`);
-    6. ``massless_energy(params, trajectory)``: the energy of the massless model along a
+    5. ``massless_energy(params, trajectory)``: the energy of the massless model along a
        trajectory, for sources that do not carry their own.
     """
 
@@ -41,8 +39,6 @@ class System(Protocol):
     @property
     def length_unit(self) -> str: ...
 
-    def chain(self, params: Any) -> SeriesChain: ...
-
     def massless_energy(self, params: Any, trajectory: Trajectory) -> np.ndarray: ...
 
 
@@ -55,11 +51,7 @@ class SystemDefinition:
     signals: tuple[str, ...]
     position: str
     length_unit: str
-    chain_of: Callable[[Any], SeriesChain]
     energy_of: Callable[[Any, Trajectory], np.ndarray]
-
-    def chain(self, params: Any) -> SeriesChain:
-        return self.chain_of(params)
 
     def massless_energy(self, params: Any, trajectory: Trajectory) -> np.ndarray:
         return self.energy_of(params, trajectory)

@@ -17,7 +17,6 @@ OSCILLATOR = SystemDefinition(
     signals=("z1", "z2", "x"),
     position="x",
     length_unit="L",
-    chain_of=lambda params: params.chain,
     energy_of=lambda params, trajectory: oscillator_equations.massless_energy(params.chain, trajectory["x"], trajectory["v"]),
 )
 
@@ -27,7 +26,6 @@ PENDULUM = SystemDefinition(
     signals=("z1", "z2", "phi"),
     position="phi",
     length_unit="L_s",
-    chain_of=lambda params: params.chain,
     energy_of=lambda params, trajectory: pendulum_equations.massless_energy(
         params, trajectory["z1"] + trajectory["z2"], trajectory["v"], trajectory["phi"], trajectory["omega"]
     ),
