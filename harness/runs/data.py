@@ -178,7 +178,7 @@ def _read_npz(path: str) -> _Table:
     table = _Table(path, "npz", list(arrays), list(arrays.values()))
     if not arrays:
         raise DataError(f"data file {path} must hold a time array and signals, got an empty NPZ")
-    for index, (name, array) in enumerate(arrays.items()):
+    for index, array in enumerate(arrays.values()):
         if array.ndim != 1:
             raise table.error(f"{table.column(index)} must be one-dimensional (one value per row), got shape {array.shape}")
         if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):

@@ -12,7 +12,6 @@ from harness.runs import oscillator, pendulum
 from harness.runs.base import Prepared, Run
 from harness.solvers.msm.oscillator import MsmOrder
 from harness.solvers.msm.pendulum import Variant
-from harness.solvers.mujoco.options import MujocoOptions
 from harness.systems.base import System
 from harness.systems.registry import OSCILLATOR, PENDULUM
 

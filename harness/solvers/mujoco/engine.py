@@ -20,7 +20,9 @@ import mujoco
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
+from harness.core.errors import OptionError
 from harness.core.trajectory import Trajectory
+from harness.core.validation import require_finite
 from harness.solvers.mujoco import callback
 from harness.solvers.mujoco.options import Integrator, MujocoOptions, Stiffness, Timestep, steps_to
 
@@ -257,6 +259,14 @@ def solution_of_run(
         steps=run.steps,
         wall_seconds=run.wall_seconds,
     )
+
+
+def require_end(t_end: float) -> float:
+    """The end time of a run as a float; `OptionError` unless finite and > 0 (tau units)."""
+    t_end = require_finite("t_end", t_end, OptionError)
+    if t_end <= 0.0:
+        raise OptionError(f"t_end must be > 0 (tau units), got {t_end!r}")
+    return t_end
 
 
 def fast_cycles_steps(done: int, omega_j: float, h: float) -> int:

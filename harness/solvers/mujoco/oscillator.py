@@ -12,7 +12,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from harness.core.errors import OptionError
 from harness.core.springs import TurningPoint
 from harness.core.trajectory import Trajectory
 from harness.core.validation import require_finite
@@ -21,6 +20,7 @@ from harness.solvers.mujoco.engine import (
     MujocoSolution,
     configure,
     fast_cycles_steps,
+    require_end,
     model_path,
     run_steps,
     scale_visuals,
@@ -96,9 +96,7 @@ def simulate_oscillator(
         t_end not positive, or dt above the stability limit.
     """
     x0, v0 = require_finite("x0", x0), require_finite("v0", v0)
-    t_end = require_finite("t_end", t_end, OptionError)
-    if t_end <= 0.0:
-        raise OptionError(f"t_end must be > 0 (tau units), got {t_end!r}")
+    t_end = require_end(t_end)
     params = physical.to_dimensionless()
     manifold = OscillatorManifold(params, options.mu)
     chain = manifold.chain

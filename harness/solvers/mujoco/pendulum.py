@@ -69,12 +69,12 @@ import numpy as np
 from harness.core.errors import OptionError
 from harness.core.springs import TurningPoint
 from harness.core.trajectory import Trajectory
-from harness.core.validation import require_finite
 from harness.solvers.mujoco.engine import (
     DIVERGENCE_FACTOR,
     MujocoSolution,
     configure,
     fast_cycles_steps,
+    require_end,
     model_path,
     run_steps,
     scale_visuals,
@@ -182,9 +182,7 @@ def simulate_pendulum(
     """
     if not isinstance(state, PendulumState):
         raise OptionError(f"state must be a PendulumState, got {state!r}")
-    t_end = require_finite("t_end", t_end, OptionError)
-    if t_end <= 0.0:
-        raise OptionError(f"t_end must be > 0 (tau units), got {t_end!r}")
+    t_end = require_end(t_end)
     params = physical.to_dimensionless()
     mu = options.mu
     manifold = PendulumManifold(params, mu)

@@ -11,7 +11,6 @@ measure that misreading.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable
 
 import numpy as np

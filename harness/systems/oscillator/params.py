@@ -14,7 +14,6 @@ The map is exact in both directions: a dimensionless set together with its `Scal
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from harness.core.case import Case, Scales
 from harness.core.errors import ParameterError
