@@ -164,8 +164,7 @@ def compare_run(scenario: Scenario, baseline: Baseline, run: Run) -> ScenarioChe
         result = check_signal(baseline.tau, baseline.signals[key], signals[key], scenario.tolerances)
         if not result.passed:
             failures.append(SignalFailure(key, result))
-    exported = run.export([], np.asarray(baseline.tau[:2]))
-    regressions, improvements = compare_metrics(baseline.metrics, exported.metrics, scenario.tolerances)
+    regressions, improvements = compare_metrics(baseline.metrics, run.flat_metrics(), scenario.tolerances)
     status = CheckStatus.REGRESSED if failures or regressions else CheckStatus.PASSED
     return ScenarioCheck(
         scenario.name,

@@ -241,6 +241,10 @@ class Run(Generic[PreparedT, DetailsT]):
             t = np.asarray(grid, dtype=float)
             trajectories = {source: evaluate_within(solution, t) for source, solution in self.solutions.items()}
         values = {f"{source}/{name}": trajectory[name] for source, trajectory in trajectories.items() for name in signals}
+        return RunExport(t=t, signals=values, metrics=self.flat_metrics(), versions=library_versions())
+
+    def flat_metrics(self) -> dict[str, float]:
+        """Every source's metrics as ``"<source>/<metric>[/<signal>]"`` -> float (NaN where none)."""
         metrics: dict[str, float] = {}
         for source, measured in self.comparison.metrics.items():
             for field in dataclasses.fields(measured):
@@ -249,4 +253,4 @@ class Run(Generic[PreparedT, DetailsT]):
                     metrics.update({f"{source}/{field.name}/{k}": float(v) for k, v in value.items()})
                 else:
                     metrics[f"{source}/{field.name}"] = float(value)
-        return RunExport(t=t, signals=values, metrics=metrics, versions=library_versions())
+        return metrics
