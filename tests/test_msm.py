@@ -98,10 +98,15 @@ def test_code_evaluates_the_printed_formulas(lam_, a1_, a2_, b0_, psi0_, tau_):
     trajectory = msm.MsmSolution.of(params, amplitude, t_end=tau_ + 1).evaluate([tau_])
     state = msm.initial_state(params, amplitude)
     scale = 1 + abs(z1) + abs(z2) + abs(v)
-    # Same formula, different association of floating-point operations: a few ulps of the terms.
-    assert trajectory["z1"][0] == pytest.approx(z1, abs=1e-13 * scale)
-    assert trajectory["z2"][0] == pytest.approx(z2, abs=1e-13 * scale)
-    assert trajectory["v"][0] == pytest.approx(v, abs=1e-13 * scale)
+    # Same formula, different association of floating-point operations: a few ulps of the terms,
+    # plus the round-off of the phase theta = Gamma tau + psi0, which moves each signal by up to
+    # ~|theta| eps times its size (theta reaches ~1e3 at lam = 10, tau = 50; hypothesis found a
+    # v off by 1.3e-10 = 2.2e-13 relative there).
+    theta = abs(msm.MsmCoefficients.of(params, b0_).gamma * tau_) + abs(psi0_)
+    tolerance = (1e-13 + 8 * np.finfo(float).eps * theta) * scale
+    assert trajectory["z1"][0] == pytest.approx(z1, abs=tolerance)
+    assert trajectory["z2"][0] == pytest.approx(z2, abs=tolerance)
+    assert trajectory["v"][0] == pytest.approx(v, abs=tolerance)
     assert state.z0 == pytest.approx(z0, abs=1e-13 * scale)
     assert state.v0 == pytest.approx(v0, abs=1e-13 * scale)
     assert msm.msm_period(params, b0_) == pytest.approx(period, rel=1e-14)
