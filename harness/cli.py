@@ -101,7 +101,7 @@ def _pendulum_arguments(parser: argparse.ArgumentParser) -> None:
         "--variant",
         choices=[v.value for v in Variant],
         default=Variant.PRINTED.value,
-        help="(41)-(43) as printed, or corrected (errata items 8-9, docs/errata.md)",
+        help="(41)-(43) as printed, or corrected (errata items 8-9, harness/errata.md)",
     )
 
 
@@ -135,7 +135,17 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"harness {__version__}", help="print the version and exit")
     commands = parser.add_subparsers(
-        dest="command", required=True, parser_class=_Parser, title="commands", metavar="{run,view,bench}"
+        dest="command", required=True, parser_class=_Parser, title="commands", metavar="{validate,run,view,baseline,check,advise,bench}"
+    )
+
+    validate = commands.add_parser(
+        "validate", help="reproduce the paper and map its formulas' validity: report.md, report.json, figures, recordings"
+    )
+    validate.add_argument("--out", type=Path, default=Path("harness-report"), help="report folder (default ./harness-report)")
+    validate.add_argument("--quick", action="store_true", help="every section at lower resolution (under a minute)")
+    validate.add_argument("--jobs", type=_whole_number, default=2, help="worker processes and MuJoCo threads (default 2)")
+    validate.add_argument(
+        "--no-snapshots", dest="snapshots", action="store_false", help="skip the viewer snapshots (about 20 s each)"
     )
 
     run = commands.add_parser("run", help="solve a system three ways, compare, record")
@@ -437,6 +447,18 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _validate(args: argparse.Namespace) -> int:
+    from harness.report.validate import validate
+
+    report = validate(args.out, quick=args.quick, jobs=args.jobs, snapshots=args.snapshots)
+    missed = [goal for goal in report.goals if not goal.met]
+    print(f"{report.out / 'report.md'}: {len(report.sections)} sections, {len(report.goals) - len(missed)} of "
+          f"{len(report.goals)} goals met; {report.snapshot_note}")
+    for goal in missed:
+        print(f"  goal missed: {goal.name}: {goal.value:.3g} > {goal.target:.3g}")
+    return 0
+
+
 def _view(args: argparse.Namespace) -> int:
     from harness.outputs.viewer import view
 
@@ -489,7 +511,7 @@ def _dispatch(argv: list[str] | None) -> int:
         except SystemExit as exit_:  # usage errors (already reported in one line) and --help
             return int(exit_.code or 0)
         commands = {"run": _run, "run-scenarios": _run_scenarios, "baseline": _baseline, "check": _check}
-        return {**commands, "view": _view, "bench": _bench}[args.command](args)
+        return {**commands, "validate": _validate, "view": _view, "bench": _bench}[args.command](args)
     except HarnessInputError as error:
         _one_line(f"error: {error}")
         return EXIT_INPUT_ERROR

@@ -18,7 +18,7 @@ from harness.outputs.registry import summarize
 from harness.outputs.summaries.common import markdown, markdown_cell, text_table
 
 ROOT = Path(__file__).resolve().parent.parent
-ERRATA = ROOT / "docs" / "errata.md"
+ERRATA = ROOT / "harness" / "errata.md"
 #: A test named in the errata: a list item `tests/file.py::test_name`.
 TEST_REFERENCE = re.compile(r"^- `(tests/[\w/]+\.py)::(\w+)`$", re.MULTILINE)
 VERDICT = re.compile(r"\*\*Verdict: (confirmed|refuted|nuanced)\b")
@@ -28,7 +28,7 @@ VERDICT = re.compile(r"\*\*Verdict: (confirmed|refuted|nuanced)\b")
 
 
 def _errata_sections() -> dict[str, str]:
-    """{"1": text, ..., "11": text, "variants": text}: each entry of docs/errata.md."""
+    """{"1": text, ..., "11": text, "variants": text}: each entry of harness/errata.md."""
     text = ERRATA.read_text(encoding="utf-8")
     sections = {}
     for heading in re.finditer(r"^### Item (\d+)\b.*$|^## The two variants\b.*$", text, flags=re.MULTILINE):

@@ -68,7 +68,8 @@ def sweep(
     seconds. On an exception or Ctrl-C the futures not yet started are cancelled and the
     exception propagates.
     """
-    bar = tqdm(total=len(points), desc=label, delay=PROGRESS_DELAY, leave=False, unit="pt")
+    # disable=None: no bar when stderr is not a terminal (logs, CI).
+    bar = tqdm(total=len(points), desc=label, delay=PROGRESS_DELAY, leave=False, unit="pt", disable=None)
     try:
         if executor is None:
             results = []

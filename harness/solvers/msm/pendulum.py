@@ -332,7 +332,7 @@ def applicability(params: PendulumParams) -> tuple[bool, str]:
     if params.w >= SWING_FREQUENCY_LIMIT:
         return True, (
             f"applicable, but w = {params.w:g} >= {SWING_FREQUENCY_LIMIT:g} is outside the range where "
-            "the first-order expansion is expected to hold (errata item 10, docs/errata.md)"
+            "the first-order expansion is expected to hold (errata item 10, harness/errata.md)"
         )
     # Only the distance from the singularity: being outside the guard says that (41)-(43) can be
     # evaluated, not that they are accurate (measured: at w = 0.53, |4 w^2 - 1| = 0.124, the

@@ -1,0 +1,245 @@
+"""``harness validate``: every section built in turn into one folder, then report.md and report.json.
+
+The report is assembled in a hidden staging folder beside ``out`` and its files are moved into
+``out`` only once every section, figure and snapshot is written: an error or Ctrl-C leaves
+``out`` as it was. Sections run one after another, each timed; inside a section, sweeps use
+the executor (a local process pool of ``jobs`` workers, or one given, e.g. a Dask client's).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import contextlib
+import dataclasses
+import importlib
+import json
+import math
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+from harness.core.errors import OptionError
+from harness.core.version import __version__, library_versions
+from harness.outputs.files import write_atomically
+from harness.report.section import Context, Goal, Section, Table
+from harness.studies.sweep import local_pool, require_jobs
+
+#: Every section, in report order: (module of `harness.report`, its build function).
+SECTIONS: tuple[tuple[str, str], ...] = (
+    ("time_histories", "build_time_histories"),
+    ("oscillator_msm", "build_fig3"),
+    ("oscillator_msm", "build_fig4"),
+    ("pendulum_msm", "build_fig7_8"),
+    ("oscillator_msm", "build_msm_validity"),
+    ("pendulum_msm", "build_pendulum_validity"),
+    ("tiny_mass", "build_tiny_mass"),
+    ("tiny_mass_variants", "build_tiny_mass_variants"),
+    ("errata", "build_errata"),
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Report:
+    """A written report: its folder, sections, snapshots and what was skipped."""
+
+    out: Path
+    sections: tuple[Section, ...]
+    snapshots: tuple[str, ...]
+    snapshot_note: str
+    wall_seconds: float
+
+    @property
+    def goals(self) -> tuple[Goal, ...]:
+        return tuple(goal for section in self.sections for goal in section.goals)
+
+
+def section_builders() -> list[Callable[[Context], Section]]:
+    """The build functions of `SECTIONS` (imported here: each pulls in its own studies)."""
+    return [getattr(importlib.import_module(f"harness.report.{module}"), name) for module, name in SECTIONS]
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with NaN and inf as None (JSON has neither) and tuples as lists."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if hasattr(value, "tolist"):
+        return _plain(value.tolist())
+    return value
+
+
+def report_json(report: Report, *, quick: bool) -> str:
+    sections = {
+        section.key: {
+            "title": section.title,
+            "wall_seconds": section.wall_seconds,
+            "figures": [dataclasses.asdict(figure) for figure in section.figures],
+            "recordings": list(section.recordings),
+            "goals": [{**dataclasses.asdict(goal), "met": goal.met} for goal in section.goals],
+            "numbers": section.numbers,
+        }
+        for section in report.sections
+    }
+    document = {
+        "harness": __version__,
+        "versions": library_versions(),
+        "quick": quick,
+        "wall_seconds": report.wall_seconds,
+        "snapshots": list(report.snapshots),
+        "snapshot_note": report.snapshot_note,
+        "sections": sections,
+    }
+    return json.dumps(_plain(document), indent=1, allow_nan=False) + "\n"
+
+
+def _format(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def report_markdown(report: Report, *, quick: bool) -> str:
+    lines = [
+        "# Validation report",
+        "",
+        f"harness {__version__}, {'quick (lower resolution)' if quick else 'full'} run, {report.wall_seconds:.1f} s. "
+        "Every number below is in `report.json` under its section's key, computed by the code the tests check.",
+        "",
+    ]
+    goals = report.goals
+    if goals:
+        lines += ["## Goals", "", f"{sum(g.met for g in goals)} of {len(goals)} met.", ""]
+        table = Table(
+            header=("goal", "value", "target", "met"),
+            rows=tuple((g.name, _format(g.value), _format(g.target), "yes" if g.met else "**no**") for g in goals),
+        )
+        lines += [table.markdown(), ""]
+    lines += ["## Contents", ""]
+    lines += [f"{i}. [{s.title}](#section-{s.key}) ({s.wall_seconds:.1f} s)" for i, s in enumerate(report.sections, 1)]
+    lines += ["", f"Snapshots: {report.snapshot_note}", ""]
+    for section in report.sections:
+        lines += [f'<a id="section-{section.key}"></a>', "", f"## {section.title}", "", section.body.strip(), ""]
+        for figure in section.figures:
+            lines += [f"![{figure.caption}]({figure.file})", "", f"*{figure.caption}*", ""]
+        for recording in section.recordings:
+            snapshot = snapshot_name(recording)
+            shown = f" ![viewer snapshot of {recording}]({snapshot})" if snapshot in report.snapshots else ""
+            lines += [f"Recording: `{recording}` (`harness view {recording}`).{shown}", ""]
+    return "\n".join(lines)
+
+
+def snapshot_name(recording: str) -> str:
+    """The file name of a recording's viewer snapshot: ``fig2a.rrd`` -> ``fig2a.snapshot.png``."""
+    return Path(recording).name.removesuffix(".rrd") + ".snapshot.png"
+
+
+def _take_snapshots(staging: Path, recordings: Sequence[str], log: TextIO) -> tuple[tuple[str, ...], str]:
+    """A viewer snapshot of each recording, or none and why (no Chromium, no Playwright)."""
+    from harness.outputs.snapshot import BrowserUnavailable, find_chromium, snapshot
+
+    try:
+        find_chromium()
+    except BrowserUnavailable as error:
+        return (), f"snapshots skipped: no chromium ({error})"
+    taken = []
+    for recording in recordings:
+        png = snapshot_name(recording)
+        started = time.perf_counter()
+        try:
+            snapshot(staging / recording, staging / png)
+        except BrowserUnavailable as error:
+            return tuple(taken), f"snapshots skipped: no chromium ({error})"
+        print(f"harness: snapshot {png}: {time.perf_counter() - started:.1f} s", file=log)
+        taken.append(png)
+    return tuple(taken), f"{len(taken)} viewer snapshots (headless Chromium), one per recording"
+
+
+@contextlib.contextmanager
+def _executor(jobs: int, given: concurrent.futures.Executor | None) -> Iterator[concurrent.futures.Executor | None]:
+    if given is not None:
+        yield given
+    elif jobs == 1:
+        yield None
+    else:
+        with local_pool(jobs) as pool:
+            yield pool
+
+
+@contextlib.contextmanager
+def _staging(out: Path) -> Iterator[Path]:
+    """A hidden folder beside ``out``, removed whatever happens."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = out.parent / f".{out.name}.partial-{time.time_ns()}"
+    staging.mkdir()
+    try:
+        yield staging
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def check_out(out: Path) -> Path:
+    """``out`` as a folder that is, or can be, created; `OptionError` otherwise."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OptionError(f"--out must be a folder, got the file {str(out)!r}")
+    return out
+
+
+def validate(
+    out: str | Path,
+    *,
+    quick: bool = False,
+    jobs: int = 2,
+    executor: concurrent.futures.Executor | None = None,
+    snapshots: bool = True,
+    builders: Sequence[Callable[[Context], Section]] | None = None,
+    log: TextIO = sys.stderr,
+) -> Report:
+    """Build every section into ``out`` and write ``report.md`` and ``report.json`` there.
+
+    Parameters
+    ----------
+    out : path
+        The report's folder; created if missing; files of an earlier report are replaced.
+    quick : bool
+        Every section at lower resolution (under a minute on 2 cores, snapshots aside).
+    jobs : int
+        Workers of the local process pool for sweeps, and threads for MuJoCo batches.
+    executor : Executor or None
+        Run sweeps here instead of a local pool (e.g. ``distributed.Client(...).get_executor()``).
+    snapshots : bool
+        Take a viewer snapshot of each recording where Chromium is present.
+    builders : sequence of callables or None
+        The sections to build (default: `section_builders`, every section).
+    log : text stream
+        Where each section's wall time is printed.
+    """
+    out, jobs = check_out(out), require_jobs(jobs)
+    builders = section_builders() if builders is None else list(builders)
+    started = time.perf_counter()
+    with _staging(out) as staging, _executor(jobs, executor) as pool:
+        context = Context(out=staging, quick=quick, executor=pool, threads=jobs)
+        sections = []
+        for build in builders:
+            section_started = time.perf_counter()
+            section = build(context)
+            section = dataclasses.replace(section, wall_seconds=time.perf_counter() - section_started)
+            print(f"harness: {section.key}: {section.wall_seconds:.1f} s", file=log)
+            sections.append(section)
+        recordings = [recording for section in sections for recording in section.recordings]
+        if snapshots:
+            taken, note = _take_snapshots(staging, recordings, log)
+        else:
+            taken, note = (), "snapshots skipped: not asked for (--no-snapshots)"
+        report = Report(out, tuple(sections), taken, note, time.perf_counter() - started)
+        write_atomically(staging / "report.json", report_json(report, quick=quick).encode())
+        write_atomically(staging / "report.md", report_markdown(report, quick=quick).encode())
+        out.mkdir(parents=True, exist_ok=True)
+        for file in sorted(staging.iterdir()):
+            file.replace(out / file.name)
+    print(f"harness: report written to {out / 'report.md'} in {report.wall_seconds:.1f} s", file=log)
+    return report
