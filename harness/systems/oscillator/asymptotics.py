@@ -1,4 +1,5 @@
-"""Small-amplitude asymptotics of the oscillator: the leading period error of the MSM's eq. (33).
+"""Small-amplitude asymptotics of the oscillator: the leading period error of the MSM's eq. (33), and
+(33) corrected by it.
 
 The relative period error of (33),
 
@@ -50,6 +51,14 @@ Measured (tests/test_period_coefficient.py): e / (C b0^4) = 1 + k b0^2 + ... wit
 b0^6 expansion of the same steps (one order further; not in the tests) gives as -1.1583,
 -72.557 and +8.1144. At the presets' own amplitudes C b0^4 overstates the error:
 e / (C b0^4) = 0.765 at fig2b (b0 = 0.5) and 0.568 at fig2a (b0 = 0.1).
+
+Corrected period (`improved_period`): T_improved = T_33 / (1 + C b0^4), i.e. (33) with the b0^4
+term of the frequency, 2 pi / T_exact = Gamma (1 + C b0^4) + O(b0^6). Its relative error is
+D b0^6 + O(b0^8), D = C k with the k above: measured e_improved / b0^6 -> 0.17719, 108004 and
+0.24625 at the three springs above (C k = 0.17714, 108032, 0.24628), slopes 5.999, 5.997, 5.995
+(``tests/test_oscillator_msm_study.py``). At the presets' amplitudes the correction overshoots,
+as C b0^4 overstates e there: fig2b -0.731 % -> +0.227 %, fig2a -8.45 % -> +7.56 %
+(``harness validate``, section "msm_validity_oscillator", measures where it gains).
 """
 
 from __future__ import annotations
@@ -83,3 +92,46 @@ def coefficient_formula(lam, alpha1, alpha2):
 def period_error_coefficient(params: OscillatorParams) -> float:
     """C with (T_33 - T_exact) / T_exact = C b0^4 + O(b0^6), for the motion from (31)-(32) at psi0 = 0."""
     return float(coefficient_formula(params.lam, params.alpha1, params.alpha2))
+
+
+def next_order_frequency_factor(params: OscillatorParams, b0: float) -> float:
+    """1 + C b0^4: the exact frequency is Gamma (1 + C b0^4) + O(b0^6), Gamma that of (33).
+
+    From e = T_33 / T_exact - 1 = C b0^4 + O(b0^6) (module docstring), 2 pi / T_exact =
+    Gamma (1 + e) = Gamma (1 + C b0^4) + O(b0^6): the b0^4 term of the frequency that (33) omits,
+    with the amplitude b0 read as in (31) at psi0 = 0.
+    """
+    return 1.0 + period_error_coefficient(params) * b0**4
+
+
+def improved_period(params: OscillatorParams, b0: float, *, eq33_period: float) -> float:
+    """T_improved = T_33 / (1 + C b0^4): (33) with its next-order frequency correction.
+
+    Its relative error against the exact period of the motion from (31)-(32) at psi0 = 0 is
+
+        T_improved / T_exact - 1 = (1 + e) / (1 + C b0^4) - 1 = (e - C b0^4) / (1 + C b0^4) = O(b0^6),
+
+    (e - C b0^4 is the b0^6 term of e, measured in ``tests/test_oscillator_msm_study.py``). The
+    correction changes sign with C; where C < 0 it lengthens (33), which runs short there.
+
+    Parameters
+    ----------
+    params : OscillatorParams
+    b0 : float
+        The MSM amplitude (> 0).
+    eq33_period : float
+        T_33 at (params, b0), `harness.solvers.msm.oscillator.msm_period` (a layer above this one).
+
+    Raises
+    ------
+    ValueError
+        Where 1 + C b0^4 <= 0 (C < 0 and b0 >= |C|^(-1/4)): the truncated series has no
+        meaning there, far outside the range where the b0^4 term is a correction.
+    """
+    factor = next_order_frequency_factor(params, b0)
+    if not factor > 0.0:
+        raise ValueError(
+            f"1 + C b0^4 must be > 0 for the corrected period, got {factor!r} (C = "
+            f"{period_error_coefficient(params):.6g}, b0 = {b0!r})"
+        )
+    return eq33_period / factor
