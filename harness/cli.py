@@ -214,6 +214,15 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
     check.add_argument("--json", action="store_true", help="the report as JSON")
 
+    advise = commands.add_parser(
+        "advise", help="the mu and timestep MuJoCo needs for a given x error, with the cost in steps"
+    )
+    advise.add_argument("scenario", nargs="?", default="fig2b", metavar="SCENARIO",
+                        help="a preset or a .toml scenario file (default fig2b)")
+    advise.add_argument("--target", type=float, required=True,
+                        help="max error over the run, relative to the amplitude, in (0, 1)")
+    advise.add_argument("--check", action="store_true", help="run MuJoCo with the advice and report the measured error")
+
     bench = commands.add_parser("bench", help="measure speed ratios side by side, each with its unit")
     bench.add_argument("--json", action="store_true", help="the figures as JSON, with their units under \"units\"")
     return parser
@@ -459,6 +468,21 @@ def _validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _advise(args: argparse.Namespace) -> int:
+    from harness.runs.scenario import resolve_scenarios
+    from harness.studies.advise import advise, advise_lines, check_advice, check_lines, require_target
+
+    target = require_target(args.target)
+    scenarios = resolve_scenarios([args.scenario])
+    if len(scenarios) != 1:
+        raise OptionError(f"SCENARIO must be one scenario, got a folder of {len(scenarios)}")
+    advice = advise(scenarios[0].prepare(), target=target)
+    print("\n".join(advise_lines(advice)), flush=True)
+    if args.check:
+        print("\n".join(check_lines(check_advice(advice))))
+    return 0
+
+
 def _view(args: argparse.Namespace) -> int:
     from harness.outputs.viewer import view
 
@@ -511,7 +535,7 @@ def _dispatch(argv: list[str] | None) -> int:
         except SystemExit as exit_:  # usage errors (already reported in one line) and --help
             return int(exit_.code or 0)
         commands = {"run": _run, "run-scenarios": _run_scenarios, "baseline": _baseline, "check": _check}
-        return {**commands, "validate": _validate, "view": _view, "bench": _bench}[args.command](args)
+        return {**commands, "validate": _validate, "advise": _advise, "view": _view, "bench": _bench}[args.command](args)
     except HarnessInputError as error:
         _one_line(f"error: {error}")
         return EXIT_INPUT_ERROR

@@ -8,6 +8,17 @@ and then gets the passive force ``-(k Z + k Lambda Z**3)`` with ``Z = qpos + z_o
 dof. Only scalar joints (slide, hinge) are served; models without the tag (``nuser_jnt < 4``
 or the tag absent) are left untouched, so a callback left installed cannot corrupt them.
 
+A slide joint carries a whole chain of two cubic springs in series, with a massless junction
+eliminated (`harness.solvers.mujoco.eliminated`), when its user data starts with `CHAIN_TAG`::
+
+    jnt_user[j] = [CHAIN_TAG, k1, k1 Lambda1, k2, k2 Lambda2, z_offset, slot]
+
+Its dof gets ``-F``, the force both springs carry once the junction balances them at the chain's
+total elongation ``Z = qpos + z_offset`` (`chain_split`). ``slot`` >= 0 names two entries of
+``mjData.userdata``: the last solve's Z1, which warm-starts the next one, and its Newton
+iteration count; -1 (or ``nuserdata`` too small) starts every solve from the linear split.
+The model then needs ``nuser_jnt >= CHAIN_USER_SIZE``.
+
 The native version is a numba ``cfunc``; it reads ``mjModel``/``mjData`` through raw
 pointers, at byte offsets found once per process by scanning probe models for values the
 Python bindings also expose (`struct_offsets`).
@@ -30,6 +41,7 @@ import contextlib
 import ctypes
 import dataclasses
 import enum
+import math
 import threading
 from collections.abc import Iterator
 
@@ -41,6 +53,22 @@ SPRING_TAG = 7.0203e7
 
 USER_SIZE = 4
 """``jnt_user`` entries a harness spring needs: tag, k, k*Lambda, z_offset."""
+
+CHAIN_TAG = 7.0203e7 + 2.0
+"""First ``jnt_user`` entry of a two-spring chain whose junction the callback eliminates."""
+
+CHAIN_USER_SIZE = 7
+"""``jnt_user`` entries a chain needs: tag, k1, k1*Lambda1, k2, k2*Lambda2, z_offset, slot."""
+
+CHAIN_USERDATA_SIZE = 2
+"""``mjData.userdata`` entries a chain's slot holds: the last Z1 and its iteration count."""
+
+#: Newton iterations after which `chain_split` stops; bisection alone would close the bracket
+#: [0, Z] to an ulp within about 1100 halvings from any start. Measured on the presets
+#: (tests/test_eliminated.py), counting the last iteration that finds the step below an ulp: at
+#: most 4 from the linear split, at most 4 warm-started (mean 3.0 to 3.9: RK4's stages move x
+#: between calls, so the last solve is not much closer than the linear split).
+CHAIN_MAX_ITERATIONS = 200
 
 _SCALAR_JOINTS = (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
 
@@ -54,17 +82,19 @@ class CallbackKind(enum.Enum):
 class StructOffsets:
     """Byte offsets of the fields the native callback reads.
 
-    ``nuser_jnt`` and ``njnt`` are ``mjtSize`` (int64); the others are pointers.
+    ``nuser_jnt``, ``njnt`` and ``nuserdata`` are ``mjtSize`` (int64); the others are pointers.
     """
 
     nuser_jnt: int
     njnt: int
+    nuserdata: int
     jnt_type: int
     jnt_qposadr: int
     jnt_dofadr: int
     jnt_user: int
     qpos: int
     qfrc_passive: int
+    userdata: int
 
 
 def _words(address: int, nwords: int) -> np.ndarray:
@@ -92,14 +122,15 @@ def _pointer_offset(address: int, value: int, limit_words: int) -> int:
     raise RuntimeError(f"pointer {value:#x} not found in the first {8 * limit_words} bytes of the struct")
 
 
-def _probe(nbodies: int, nuser: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
+def _probe(nbodies: int, nuser: int, nuserdata: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
     # A chain of ball-jointed bodies: njnt, nq = 4 njnt, nv = 3 njnt, nbody and ngeom all differ,
     # so a count field is not confused with its neighbours.
     body = "<body><joint type='ball'/><geom size='.1'/><geom size='.1'/>{}</body>"
     tree = "{}"
     for _ in range(nbodies):
         tree = tree.format(body)
-    xml = f"<mujoco><size nuser_jnt='{nuser}'/><worldbody>{tree.format('')}</worldbody></mujoco>"
+    size = f"<size nuser_jnt='{nuser}' nuserdata='{nuserdata}'/>"
+    xml = f"<mujoco>{size}<worldbody>{tree.format('')}</worldbody></mujoco>"
     model = mujoco.MjModel.from_xml_string(xml)
     return model, mujoco.MjData(model)
 
@@ -113,9 +144,9 @@ _ALIAS_WINDOW = 16
 
 
 def _locate() -> StructOffsets:
-    probes = [_probe(3, 7), _probe(5, 11)]
+    probes = [_probe(3, 7, 29), _probe(5, 11, 37)]
     offsets: dict[str, int] = {}
-    for name in ("njnt", "nuser_jnt"):
+    for name in ("njnt", "nuser_jnt", "nuserdata"):
         # A count can coincide with another count in one probe; the two probes disagree on all
         # but the right offset.
         common = set(range(0, 8 * _COUNT_WORDS, 8))
@@ -128,7 +159,7 @@ def _locate() -> StructOffsets:
     model, data = probes[0]
     for name in ("jnt_type", "jnt_qposadr", "jnt_dofadr", "jnt_user"):
         offsets[name] = _pointer_offset(model._address, getattr(model, name).ctypes.data, _MODEL_WORDS)
-    for name in ("qpos", "qfrc_passive"):
+    for name in ("qpos", "qfrc_passive", "userdata"):
         offsets[name] = _pointer_offset(data._address, getattr(data, name).ctypes.data, _DATA_WORDS)
     result = StructOffsets(**offsets)
     for model, data in probes:
@@ -143,12 +174,17 @@ def _verify(offsets: StructOffsets, model: mujoco.MjModel, data: mujoco.MjData) 
     expected_model = {
         "nuser_jnt": model.nuser_jnt,
         "njnt": model.njnt,
+        "nuserdata": model.nuserdata,
         "jnt_type": model.jnt_type.ctypes.data,
         "jnt_qposadr": model.jnt_qposadr.ctypes.data,
         "jnt_dofadr": model.jnt_dofadr.ctypes.data,
         "jnt_user": model.jnt_user.ctypes.data,
     }
-    expected_data = {"qpos": data.qpos.ctypes.data, "qfrc_passive": data.qfrc_passive.ctypes.data}
+    expected_data = {
+        "qpos": data.qpos.ctypes.data,
+        "qfrc_passive": data.qfrc_passive.ctypes.data,
+        "userdata": data.userdata.ctypes.data,
+    }
     for name, value in expected_model.items():
         if word(model._address, getattr(offsets, name)) != value:
             raise RuntimeError(f"mjModel.{name} offset {getattr(offsets, name)} does not verify")
@@ -171,9 +207,45 @@ def struct_offsets() -> StructOffsets:
         return _offsets
 
 
+def chain_split(total: float, k1: float, cubic1: float, k2: float, cubic2: float, start: float) -> tuple[float, int]:
+    """(Z1, iterations): where the junction of two cubic springs in series balances them.
+
+    Solves g(Z1) = f1(Z1) - f2(Z - Z1) = 0, f_i(z) = k_i z + cubic_i z^3 (SI: cubic_i = k_i
+    Lambda_i >= 0), for the total elongation Z. g is strictly increasing (g' = f1' + f2' > 0)
+    and changes sign on [0, Z] (both springs stretch the same way), so Newton from ``start``
+    (the last solve's Z1; the linear split Z k2 / (k1 + k2) when ``start`` is outside [0, Z]
+    or NaN) is kept inside a bracket that shrinks every step, bisecting where Newton would
+    leave it. It stops when g is 0, Newton's step is below a few ulp of Z1 or the bracket has
+    closed to a few ulp: Z1 is then as exact as floats allow, and so is the common force f1(Z1).
+
+    Plain Python, compiled by numba into the native callback and called as is by the Python one.
+    """
+    lo, hi = min(0.0, total), max(0.0, total)
+    z1 = start
+    if not lo <= z1 <= hi:
+        z1 = total * k2 / (k1 + k2)
+    ulps = 4.0 * 2.220446049250313e-16
+    for iteration in range(1, CHAIN_MAX_ITERATIONS + 1):
+        z2 = total - z1
+        g = (k1 + cubic1 * z1 * z1) * z1 - (k2 + cubic2 * z2 * z2) * z2
+        if g == 0.0:
+            return z1, iteration
+        if g > 0.0:
+            hi = z1
+        else:
+            lo = z1
+        step = g / (k1 + 3.0 * cubic1 * z1 * z1 + k2 + 3.0 * cubic2 * z2 * z2)
+        if abs(step) <= ulps * abs(z1) or hi - lo <= ulps * max(abs(lo), abs(hi)):
+            return z1, iteration
+        z1 = z1 - step
+        if not lo < z1 < hi:
+            z1 = 0.5 * (lo + hi)
+    return z1, CHAIN_MAX_ITERATIONS + 1
+
+
 def _compile(offsets: StructOffsets):
     from llvmlite import ir
-    from numba import cfunc, types
+    from numba import cfunc, njit, types
     from numba.extending import intrinsic
 
     @intrinsic
@@ -202,7 +274,10 @@ def _compile(offsets: StructOffsets):
     load_ints = pointer_loader(types.int32)
     nuser_at, njnt_at, user_at, type_at = offsets.nuser_jnt, offsets.njnt, offsets.jnt_user, offsets.jnt_type
     qposadr_at, dofadr_at, qpos_at, qfrc_at = offsets.jnt_qposadr, offsets.jnt_dofadr, offsets.qpos, offsets.qfrc_passive
+    nuserdata_at, userdata_at = offsets.nuserdata, offsets.userdata
     tag, slide, hinge = SPRING_TAG, _SCALAR_JOINTS[0], _SCALAR_JOINTS[1]
+    chain_tag, chain_size, slot_size = CHAIN_TAG, CHAIN_USER_SIZE, CHAIN_USERDATA_SIZE
+    split = njit(chain_split)
 
     # Offsets are compile-time constants of this closure; no on-disk cache, so a different
     # MuJoCo build can never run code compiled for another layout.
@@ -220,10 +295,19 @@ def _compile(offsets: StructOffsets):
         qfrc = load_doubles(d, qfrc_at)
         for j in range(njnt):
             u = j * nuser
-            if user[u] != tag or (jtype[j] != slide and jtype[j] != hinge):
-                continue
-            z = qpos[qposadr[j]] + user[u + 3]
-            qfrc[dofadr[j]] -= user[u + 1] * z + user[u + 2] * (z * z * z)
+            if user[u] == tag and (jtype[j] == slide or jtype[j] == hinge):
+                z = qpos[qposadr[j]] + user[u + 3]
+                qfrc[dofadr[j]] -= user[u + 1] * z + user[u + 2] * (z * z * z)
+            elif user[u] == chain_tag and nuser >= chain_size and jtype[j] == slide:
+                slot = int(user[u + 6])
+                warm = slot >= 0 and slot + slot_size <= load_int64(m, nuserdata_at)
+                userdata = load_doubles(d, userdata_at)
+                start = userdata[slot] if warm else math.nan
+                z1, iterations = split(qpos[qposadr[j]] + user[u + 5], user[u + 1], user[u + 2], user[u + 3], user[u + 4], start)
+                qfrc[dofadr[j]] -= (user[u + 1] + user[u + 2] * z1 * z1) * z1
+                if warm:
+                    userdata[slot] = z1
+                    userdata[slot + 1] = iterations
 
     return passive
 
@@ -239,7 +323,7 @@ def native_passive():
 
 
 def python_passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-    """The same law as the native callback, in Python through the bindings (benchmark only)."""
+    """The same laws as the native callback, in Python through the bindings (benchmark only)."""
     if m.nuser_jnt < USER_SIZE:
         return
     for j in range(m.njnt):
@@ -248,6 +332,20 @@ def python_passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
             continue
         z = d.qpos[m.jnt_qposadr[j]] + user[3]
         d.qfrc_passive[m.jnt_dofadr[j]] -= user[1] * z + user[2] * z**3
+    if m.nuser_jnt < CHAIN_USER_SIZE:
+        return
+    for j in range(m.njnt):
+        user = m.jnt_user[j]
+        if user[0] != CHAIN_TAG or m.jnt_type[j] != _SCALAR_JOINTS[0]:
+            continue
+        slot = int(user[6])
+        warm = 0 <= slot and slot + CHAIN_USERDATA_SIZE <= m.nuserdata
+        start = float(d.userdata[slot]) if warm else math.nan
+        total = float(d.qpos[m.jnt_qposadr[j]] + user[5])
+        z1, iterations = chain_split(total, *(float(value) for value in user[1:5]), start)
+        d.qfrc_passive[m.jnt_dofadr[j]] -= (user[1] + user[2] * z1 * z1) * z1
+        if warm:
+            d.userdata[slot : slot + 2] = (z1, iterations)
 
 
 class _GlobalHook:
