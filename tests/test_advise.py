@@ -26,7 +26,8 @@ def test_target_outside_the_unit_interval_is_refused_naming_the_option(target):
 
 @pytest.mark.parametrize("target", [math.nan, "tight"])
 def test_target_that_is_not_a_number_is_refused(target):
-    with pytest.raises(OptionError, match="target must be a finite real number"):
+    # One message for every bad target: the allowed range (NaN is not in it).
+    with pytest.raises(OptionError, match=r"target must be in \(0, 1\) \(--target"):
         advise(prepare("fig2b"), target=target)
 
 
