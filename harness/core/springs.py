@@ -14,11 +14,14 @@ cubic law of the paper is `CubicSpring`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+
+from harness.core.errors import ParameterError
 
 
 @runtime_checkable
@@ -59,6 +62,48 @@ class SpringLaw(Protocol):
         ...
 
 
+
+@runtime_checkable
+class MonotoneSpringLaw(SpringLaw, Protocol):
+    """A `SpringLaw` that states where it is increasing, whether it is odd, and what it is.
+
+    Every law of the harness satisfies it. A plain `SpringLaw` is taken as increasing on the
+    whole line and not odd (`monotone_range`, `is_odd`): the asymmetric period is exact for odd
+    laws too.
+    """
+
+    def monotone_range(self) -> tuple[float, float]:
+        """(z_lo, z_hi), z_lo < 0 < z_hi: the interval around 0 where f' > 0 (ends may be infinite)."""
+        ...
+
+    def is_odd(self) -> bool:
+        """True when f(-z) = -f(z): the motion is then symmetric."""
+        ...
+
+    def polynomial_coefficients(self) -> tuple[float, ...] | None:
+        """(a_0, a_1, ..., a_d) of f(z) = sum_k a_k z^k for a polynomial law, else None."""
+        ...
+
+    def describe(self) -> str:
+        """A short name with the parameters, e.g. ``cubic(alpha=0.8)``: used in messages and reports."""
+        ...
+
+
+def monotone_range(law: SpringLaw) -> tuple[float, float]:
+    """``law.monotone_range()``, or the whole line for a plain `SpringLaw`."""
+    return law.monotone_range() if isinstance(law, MonotoneSpringLaw) else (-math.inf, math.inf)
+
+
+def is_odd(law: SpringLaw) -> bool:
+    """``law.is_odd()``, or False for a plain `SpringLaw`."""
+    return law.is_odd() if isinstance(law, MonotoneSpringLaw) else False
+
+
+def describe(law: SpringLaw) -> str:
+    """``law.describe()``, or the class name for a plain `SpringLaw`."""
+    return law.describe() if isinstance(law, MonotoneSpringLaw) else type(law).__name__
+
+
 def series_stiffnesses(lam: float) -> tuple[float, float]:
     """k1/k_e and k2/k_e of two springs in series with k2/k1 = lam: (1 + lam)/lam and 1 + lam.
 
@@ -80,9 +125,17 @@ def series_stiffness(k1: float, k2: float) -> float:
 
 @dataclasses.dataclass(frozen=True)
 class CubicSpring:
-    """The law of eq. (1) in dimensionless form: f(z) = z (1 + alpha z^2), alpha >= 0."""
+    """The law of eq. (1) in dimensionless form: f(z) = z (1 + alpha z^2).
+
+    alpha >= 0 hardens (the paper's springs, increasing for every z); alpha < 0 softens and is
+    increasing only for |z| < 1/sqrt(3 |alpha|), where it carries |f| < 2/(3 sqrt(3 |alpha|)).
+    """
 
     alpha: float
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.alpha):
+            raise ParameterError(f"alpha must be a finite real number, got {self.alpha!r}")
 
     def force(self, z):
         return z * (1.0 + self.alpha * z * z)
@@ -101,15 +154,28 @@ class CubicSpring:
         return z2 * (0.5 + 0.25 * self.alpha * z2)
 
     def elongation(self, f):
-        """The inverse law z(f), in closed form (real root of alpha z^3 + z - f = 0)."""
+        """The inverse law z(f), in closed form (the root of alpha z^3 + z - f = 0 with f' > 0).
+
+        Soft springs (alpha < 0) give NaN where |f| exceeds their largest force.
+        """
         if self.alpha == 0.0:
             return f * 1.0
-        # z = 2/sqrt(3 alpha) sinh(asinh(3 sqrt(3 alpha) f / 2) / 3): well conditioned for all f.
-        # Scalars go through math: the reference right-hand side calls this in its inner loop.
-        s = math.sqrt(3.0 * self.alpha)
-        if isinstance(f, (float, int)):
-            return (2.0 / s) * math.sinh(math.asinh(1.5 * s * f) / 3.0)
-        return (2.0 / s) * np.sinh(np.arcsinh(1.5 * s * np.asarray(f)) / 3.0)
+        scalar = isinstance(f, (float, int))
+        if self.alpha > 0.0:
+            # z = 2/sqrt(3 alpha) sinh(asinh(3 sqrt(3 alpha) f / 2) / 3): well conditioned for all f.
+            # Scalars go through math: the reference right-hand side calls this in its inner loop.
+            s = math.sqrt(3.0 * self.alpha)
+            if scalar:
+                return (2.0 / s) * math.sinh(math.asinh(1.5 * s * f) / 3.0)
+            return (2.0 / s) * np.sinh(np.arcsinh(1.5 * s * np.asarray(f)) / 3.0)
+        # The trigonometric root: with z = (2/s) sin(theta), s = sqrt(3 |alpha|), the law reads
+        # f = (2/(3 s)) sin(3 theta); the increasing branch is |theta| <= pi/6.
+        s = math.sqrt(-3.0 * self.alpha)
+        if scalar:
+            u = 1.5 * s * f
+            return (2.0 / s) * math.sin(math.asin(u) / 3.0) if abs(u) <= 1.0 else math.nan
+        with np.errstate(invalid="ignore"):
+            return (2.0 / s) * np.sin(np.arcsin(1.5 * s * np.asarray(f)) / 3.0)
 
     def force_divided_difference(self, a, b):
         """(f(a) - f(b)) / (a - b), without cancellation."""
@@ -119,7 +185,63 @@ class CubicSpring:
         """(P(a) - P(b)) / (a - b), without cancellation."""
         return 0.5 * (a + b) * (1.0 + 0.5 * self.alpha * (a * a + b * b))
 
+    def monotone_range(self) -> tuple[float, float]:
+        """(-inf, inf) for alpha >= 0, else |z| < 1/sqrt(3 |alpha|) (where f' = 0)."""
+        if self.alpha >= 0.0:
+            return (-math.inf, math.inf)
+        bound = 1.0 / math.sqrt(-3.0 * self.alpha)
+        return (-bound, bound)
 
+    def is_odd(self) -> bool:
+        return True
+
+    def polynomial_coefficients(self) -> tuple[float, ...]:
+        return (0.0, 1.0, 0.0, self.alpha)
+
+    def describe(self) -> str:
+        return f"cubic(alpha={self.alpha:g})"
+
+
+def force_range(law: SpringLaw) -> tuple[float, float]:
+    """(f(z_lo), f(z_hi)) at the ends of ``law.monotone_range()``: the forces its inverse covers.
+
+    An infinite end carries an unbounded force (a law increasing on the whole line is unbounded
+    or saturates; for the latter the inverse fails only where f rounds to its limit).
+    """
+    lo, hi = monotone_range(law)
+    return (
+        -math.inf if math.isinf(lo) else float(law.force(lo)),
+        math.inf if math.isinf(hi) else float(law.force(hi)),
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class RangeEnd:
+    """One end of a chain's monotone range: where its first spring reaches the end of its own.
+
+    Attributes
+    ----------
+    force : float
+        The chain force there (+-inf when no spring's range ends on this side).
+    spring : int or None
+        Index (0-based) of the spring that reaches its bound there, None when unbounded.
+    elongation : float
+        That spring's bound z (+-inf when unbounded).
+    displacement : float
+        The body displacement x there, sum of the elongations (+-inf when unbounded).
+    potential : float
+        The chain energy U there (inf when unbounded).
+    """
+
+    force: float
+    spring: int | None
+    elongation: float
+    displacement: float
+    potential: float
+
+    @property
+    def bounded(self) -> bool:
+        return self.spring is not None
 @dataclasses.dataclass(frozen=True)
 class SeriesChain:
     """Springs in series between a wall and a body; junctions massless.
@@ -162,24 +284,92 @@ class SeriesChain:
     def displacement(self, force):
         return sum(self.elongations(force))
 
+    def is_odd(self) -> bool:
+        """True when every law is odd: the motion is then symmetric, x_min = -x_max."""
+        return all(is_odd(spring) for spring in self.springs)
+
+    def describe(self) -> str:
+        """e.g. ``2.25 cubic(alpha=1) + 1.8 linear``: each stiffness c_i and law."""
+        return " + ".join(f"{c:g} {describe(spring)}" for c, spring in zip(self.stiffnesses, self.springs))
+
+    def linear_stiffness(self) -> float:
+        """The chain's stiffness at rest, 1 / sum_i 1/(c_i f_i'(0)), in units of k_e (1 for the paper)."""
+        return 1.0 / sum(1.0 / (c * float(s.slope(0.0))) for c, s in zip(self.stiffnesses, self.springs))
+
+    def range_ends(self) -> tuple[RangeEnd, RangeEnd]:
+        """(lower, upper): the ends of the chain forces where every spring is increasing.
+
+        The chain force F needs every spring within its monotone range, so each side ends where
+        the first spring, the one with the smallest |c_i f_i(z_i bound)|, reaches its bound.
+        The displacement there takes that spring's bound itself, not its inverse law at the bound
+        (which may round to NaN just past it).
+        """
+        return self._range_ends
+
+    @functools.cached_property
+    def _range_ends(self) -> tuple[RangeEnd, RangeEnd]:
+        return tuple(self._range_end(side) for side in (0, 1))
+
+    def _range_end(self, side: int) -> RangeEnd:
+        sign = 1.0 if side else -1.0
+        forces = [c * force_range(spring)[side] for c, spring in zip(self.stiffnesses, self.springs)]
+        index = min(range(len(forces)), key=lambda i: sign * forces[i])
+        if math.isinf(forces[index]):
+            return RangeEnd(sign * math.inf, None, sign * math.inf, sign * math.inf, math.inf)
+        force = forces[index]
+        bound = monotone_range(self.springs[index])[side]
+        elongations = list(self.elongations(force))
+        for i, f in enumerate(forces):
+            if f == force:
+                elongations[i] = monotone_range(self.springs[i])[side]
+        return RangeEnd(force, index, bound, float(sum(elongations)), float(self.potential(elongations)))
+
+    def require_within_range(self, name: str, value, *, bound: str) -> None:
+        """Raise `ParameterError` unless ``value`` lies strictly inside the chain's range.
+
+        ``bound`` names the signed `RangeEnd` field ``value`` is compared with (``"displacement"``
+        or ``"force"``); the message names the spring that bounds it and its bound z.
+        """
+        value = np.asarray(value, dtype=float)
+        for end in self.range_ends():
+            limit = getattr(end, bound)
+            if not end.bounded:
+                continue
+            upper = limit > 0.0
+            if np.any(value >= limit if upper else value <= limit):
+                worst = float(np.max(value) if upper else np.min(value))
+                raise ParameterError(
+                    f"{name} must be {'<' if upper else '>'} {limit:.17g}, where spring {end.spring + 1} "
+                    f"({describe(self.springs[end.spring])}) reaches the end of its monotone range at z = {end.elongation:.17g}, "
+                    f"got {worst!r}"
+                )
+
     def force_at(self, x):
         """The chain force F with sum_i z_i(F) = x, elementwise for arrays.
 
         Newton on the monotone map F -> x(F), started from the linear guess
-        F = x / sum(1/c_i), kept inside a bracket that shrinks every step (bisection where
+        F = x / sum(1/(c_i f_i'(0))), kept inside a bracket that shrinks every step (bisection where
         Newton would leave it). For hardening laws x(F) is concave for F > 0, so Newton
         converges monotonically from the linear guess and the bracket never acts. It stops
         where the residual is at the round-off of summing the elongations, or where the
         bracket has closed, or Newton's step shrunk, to a few ulp of F: then F is as exact as
         floats allow (stiff chains, e.g. lam = 1e4 or alpha = 1e8, never reach the first test).
+        Laws with a bounded monotone range (soft cubics, user laws) keep the bracket inside it;
+        an x beyond the chain's range raises `ParameterError` with the bound.
         """
         target = np.asarray(x, dtype=float)
-        force = target / sum(1.0 / c for c in self.stiffnesses)
+        lower, upper = self.range_ends()
+        force = target / sum(1.0 / (c * s.slope(0.0)) for c, s in zip(self.stiffnesses, self.springs))
+        if lower.bounded or upper.bounded:
+            self.require_within_range("x", target, bound="displacement")
+            # Start inside the range even where the linear guess is not.
+            force = np.clip(force, 0.5 * lower.force, 0.5 * upper.force)
         lo, hi = np.minimum(force, 0.0), np.maximum(force, 0.0)
+        # Beyond a bounded end the displacement is NaN: the doubling stops at the end itself.
         while np.any(short := self.displacement(hi) < target):
-            hi = np.where(short, 2.0 * hi, hi)
+            hi = np.where(short, np.minimum(2.0 * hi, upper.force), hi)
         while np.any(long := self.displacement(lo) > target):
-            lo = np.where(long, 2.0 * lo, lo)
+            lo = np.where(long, np.maximum(2.0 * lo, lower.force), lo)
         # Bisection alone halves the bracket: 2200 halvings span every float64 exponent.
         for _ in range(2200):
             z = self.elongations(force)
@@ -244,12 +434,29 @@ class SeriesChain:
 
 @dataclasses.dataclass(frozen=True)
 class TurningPoint:
-    """Turning point of a motion: its energy, the chain force there, the elongations and x."""
+    """Turning point of a motion: its energy, the chain force there, the elongations and x.
+
+    Attributes
+    ----------
+    energy, force : float
+        E of the motion and the chain force F_max > 0 at its upper turning point.
+    elongations : tuple of float
+        z_i(F_max).
+    lower : TurningPoint or None
+        The turning point at F_min < 0 of an asymmetric motion (a law that is not odd), of the
+        same energy; None when the motion is symmetric, x_min = -x_max.
+    """
 
     energy: float
     force: float
     elongations: tuple[float, ...]
+    lower: TurningPoint | None = None
 
     @property
     def x(self) -> float:
         return sum(self.elongations)
+
+    @property
+    def x_min(self) -> float:
+        """The lower turning point's x, -x for a symmetric motion."""
+        return -self.x if self.lower is None else self.lower.x

@@ -11,8 +11,9 @@ tiny mass or Newton iteration enters the right-hand side. It is integrated by DO
 rtol = 1e-12 with a step cap (an uncapped step was seen to jump across the region where
 the cubic terms switch on and fool the error estimate, with energy jumps of ~1e-9 per period).
 
-Chains of cubic springs take the native fast path, `harness.solvers.reference.dop853` (a numba port of scipy's
-DOP853 that reproduces its steps; ~70x faster); other laws, and ``native=False``, take scipy.
+Chains of hard cubic (and linear) springs take the native fast path, `harness.solvers.reference.dop853` (a numba
+port of scipy's DOP853 that reproduces its steps; ~70x faster); other laws (soft cubic, polynomial, user laws: their
+inverse law by `harness.core.laws.monotone_inverse`), and ``native=False``, take scipy, for any N.
 """
 
 from __future__ import annotations
@@ -22,11 +23,17 @@ from collections.abc import Callable
 
 import numpy as np
 
+from harness.core.laws import LinearSpring
 from harness.core.springs import CubicSpring, SeriesChain, TurningPoint
 from harness.core.trajectory import Trajectory
-from harness.solvers.reference.driver import MIN_STEPS_PER_PERIOD, REFERENCE_RTOL, integrate_dop853
+from harness.solvers.reference.driver import (
+    MIN_STEPS_PER_PERIOD,
+    REFERENCE_RTOL,
+    integrate_dop853,
+)
 from harness.systems.oscillator.equations import energy, reduced_rhs
 from harness.systems.oscillator.exact import period, turning_point
+
 
 @dataclasses.dataclass(frozen=True)
 class ReferenceSolution:
@@ -70,6 +77,22 @@ class ReferenceSolution:
         return self.chain.residual(self.chain.elongations(force))
 
 
+def _native_alphas(chain: SeriesChain) -> tuple[float, ...] | None:
+    """The alphas of a chain the native DOP853 integrates (hard cubic and linear springs), else None.
+
+    A linear spring is the cubic law at alpha = 0 operation by operation, so it rides along.
+    """
+    alphas = []
+    for spring in chain.springs:
+        if isinstance(spring, CubicSpring) and spring.alpha >= 0.0:
+            alphas.append(spring.alpha)
+        elif isinstance(spring, LinearSpring):
+            alphas.append(0.0)
+        else:
+            return None
+    return tuple(alphas)
+
+
 def solve_reference(
     chain: SeriesChain,
     *,
@@ -92,7 +115,13 @@ def solve_reference(
     rtol : float
         Relative tolerance of DOP853; the absolute one is rtol times the amplitude scale.
     native : bool
-        Use the numba DOP853 (`harness.solvers.reference.dop853`) when every spring is cubic; False forces scipy.
+        Use the numba DOP853 (`harness.solvers.reference.dop853`) when every spring is hard cubic or linear;
+        False forces scipy.
+
+    Raises
+    ------
+    ParameterError
+        A motion that leaves a spring's monotone range (`harness.systems.oscillator.exact.turning_point`).
     """
     if not t_end > 0.0:
         raise ValueError(f"t_end must be > 0, got {t_end!r}")
@@ -100,12 +129,16 @@ def solve_reference(
     exact_period = period(chain, turning)
     force0 = chain.force_at(x0)
 
-    scale = max(turning.force, abs(v0), 1e-300)
+    lower = () if turning.lower is None else (-turning.lower.force,)
+    scale = max(turning.force, *lower, abs(v0), 1e-300)
     max_step = exact_period / MIN_STEPS_PER_PERIOD
-    if native and all(isinstance(spring, CubicSpring) for spring in chain.springs):
+    alphas = _native_alphas(chain) if native else None
+    if alphas is not None:
         from harness.solvers.reference import dop853
 
-        dense = dop853.solve_chain(chain, (force0, v0), t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
+        dense = dop853.solve_cubic_chain(
+            np.array(chain.stiffnesses), np.array(alphas), (force0, v0), t_end, rtol=rtol, atol=rtol * scale, max_step=max_step
+        )
         nfev = dense.nfev
     else:
         dense, nfev = integrate_dop853(reduced_rhs(chain), [force0, v0], t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
