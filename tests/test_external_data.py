@@ -370,11 +370,17 @@ def test_pendulum_reference_read_back_agrees_exactly_and_its_periods_are_measure
     columns = _read_csv(out / f"{name}.reference.csv")
     assert summary["amplitude"]["phi"]["data"] == float(np.max(np.abs(columns["phi"])))
     assert summary["amplitude"]["z"]["data"] == float(np.max(np.abs(columns["z1"] + columns["z2"])))
-    # Linear interpolation of the crossings of 200 samples per shortest (longitudinal) period:
-    # each crossing is off by up to h^2/8 |f''/f'|, and over 2 swings there are few intervals to
-    # average it out. Measured: 6.9e-7 (z) and 7.2e-6 (phi) relative; 10 swings: 1.2e-7, 1.0e-7.
+    # The frequency estimator on the samples and on the dense form's own grid: two fits of one
+    # motion over 2 swings, each within its uncertainty (measured: 1.3e-3 apart in T_z against
+    # uncertainties of 0.11 each, the lines being unresolved over 2 swings). The crossings, by linear interpolation of 200
+    # samples per shortest period, are off by up to h^2/8 |f''/f'| each (measured 6.9e-7 (z)
+    # and 7.2e-6 (phi) relative from the dense form's).
+    uncertainty = summary["period_uncertainty"]
     for motion in ("z", "phi"):
-        assert summary["period"][motion]["data"] == pytest.approx(summary["period"][motion]["reference"], rel=2e-5)
+        gap = abs(summary["period"][motion]["data"] - summary["period"][motion]["reference"])
+        assert gap <= uncertainty[motion]["data"] + uncertainty[motion]["reference"]
+        crossings = summary["period_crossings"][motion]
+        assert crossings["data"] == pytest.approx(crossings["reference"], rel=2e-5)
 
 
 def test_pendulum_file_with_phi_only_shows_n_a_for_the_springs(fig6, tmp_path):

@@ -7,7 +7,7 @@ import pytest
 import sympy as sp
 from scipy import integrate, optimize
 
-from harness.compare.metrics import measured_period
+from harness.compare.metrics import crossing_period
 from harness.systems.pendulum.params import (
     PRESETS,
     PendulumParams,
@@ -16,6 +16,7 @@ from harness.systems.pendulum.params import (
     natural_length_unit,
 )
 from harness.compare.metrics import longitudinal_and_swing_periods
+from harness.systems.pendulum.equations import linear_periods
 from harness.solvers.reference.pendulum import (
     solve_chain_pendulum,
     solve_paper_length_unit_reading,
@@ -278,6 +279,14 @@ def test_natural_length_unit_gives_the_same_motion_scaled():
     assert np.max(np.abs(omega - ours["omega"])) <= 1.5e-11
 
 
+def _periods(solution) -> dict[str, float]:
+    """T_z and T_phi of a solution by the frequency estimator, located near its linear periods
+    (the swing's of a pendulum of length ``rest_radius``)."""
+    longitudinal, swing = linear_periods(solution.chain, solution.w)
+    measured = longitudinal_and_swing_periods(solution, (longitudinal, swing * math.sqrt(solution.rest_radius)))
+    return {motion: period.value for motion, period in measured.items()}
+
+
 @pytest.mark.parametrize("w", [0.3, 0.7, 1.0])
 def test_paper_length_unit_reading_swings_faster_by_sqrt_of_one_plus_s_L(w):
     # ERRATA item 5 claims the L-unit reading's swing period is 4-38 % LONGER. Measured with the
@@ -291,7 +300,7 @@ def test_paper_length_unit_reading_swings_faster_by_sqrt_of_one_plus_s_L(w):
     state, t_end = PendulumState(0.0, 0.0, 0.01, 0.0), _swing_periods(params, 5)
     reference = solve_pendulum_reference(params, state, t_end=t_end)
     paper = solve_paper_length_unit_reading(params, state, t_end=t_end)
-    ratio = longitudinal_and_swing_periods(reference)["phi"] / longitudinal_and_swing_periods(paper)["phi"]
+    ratio = _periods(reference)["phi"] / _periods(paper)["phi"]
     factor = math.sqrt(1.0 + sum(unit.static_elongations))
     # Both are linear pendulums of length L_s and L up to O(amplitude^2) = 1e-4 shifts; measured
     # |ratio / factor - 1| = 1.4e-6, 1.8e-5, 1.0e-4.
@@ -310,7 +319,7 @@ def test_same_numbers_read_in_the_natural_unit_swing_slower_by_sqrt_of_one_plus_
     state, t_end = PendulumState(0.0, 0.0, 0.01, 0.0), _swing_periods(params, 5)
     ls_reading = solve_pendulum_reference(params, state, t_end=t_end)
     l_reading = solve_chain_pendulum(params.chain, w, 1.0 + s, state, t_end=t_end * math.sqrt(1.0 + s), source="L reading")
-    ratio = longitudinal_and_swing_periods(l_reading)["phi"] / longitudinal_and_swing_periods(ls_reading)["phi"]
+    ratio = _periods(l_reading)["phi"] / _periods(ls_reading)["phi"]
     # Linear pendulums of lengths 1 + s and 1 up to O(amplitude^2) = 1e-4 shifts.
     assert ratio == pytest.approx(math.sqrt(1.0 + s), rel=5e-4)
     assert 1.04 < ratio < 1.39
@@ -326,14 +335,14 @@ def test_purely_radial_motion_of_linear_springs_is_harmonic_with_frequency_one()
     solution = solve_pendulum_reference(LINEAR, PendulumState(0.3, 0.1, 0.0, 0.0), t_end=20 * math.pi)
     # Measured 3.3e-16 relative (this test, printing it): DOP853's phase error at rtol 1e-12 and
     # the crossing interpolation are at round-off here; 1e-14 is 30x.
-    assert measured_period(solution, "z") == pytest.approx(2.0 * math.pi, rel=1e-14)
+    assert crossing_period(solution, "z") == pytest.approx(2.0 * math.pi, rel=1e-14)
 
 
 def _deviations(states, index, limit):
     deviations = []
     for state in states:
         solution = solve_pendulum_reference(LINEAR, state, t_end=_swing_periods(LINEAR, 10))
-        deviations.append(2.0 * math.pi / longitudinal_and_swing_periods(solution)[index] - limit)
+        deviations.append(2.0 * math.pi / _periods(solution)[index] - limit)
     return np.array(deviations)
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from harness.systems.oscillator import exact
 from harness.solvers.reference.ida import solve_oscillator_ida
-from harness.compare.metrics import measured_period
+from harness.compare.metrics import mode_period
 from harness.systems.oscillator.params import OscillatorParams
 from harness.solvers.reference.oscillator import solve_reference
 
@@ -25,10 +25,11 @@ def _reference(params, x0, v0=0.0, periods=10):
 def test_measured_period_equals_quadrature_period(alpha1, alpha2, lam, b0):
     # b0 sets the amplitude of z2 as in (30): x0 = b0 (1 + lam).
     solution = _reference(OscillatorParams(lam, alpha1, alpha2), x0=b0 * (1 + lam))
-    measured = measured_period(solution)
-    # DOP853 at rtol 1e-12: measured at most 1.6e-12 relative over GRID (this test, printing the
-    # ratio); 2e-11 is ~13x that.
-    assert abs(measured - solution.exact_period) <= 2e-11 * solution.exact_period
+    measured = mode_period(solution, period=solution.exact_period)
+    # DOP853 at rtol 1e-12: measured at most 1.6e-12 relative over GRID, by the estimator and by
+    # the crossings alike (this test, printing the ratios); 2e-11 is ~13x that.
+    assert abs(measured.value - solution.exact_period) <= 2e-11 * solution.exact_period
+    assert abs(measured.crossings - solution.exact_period) <= 2e-11 * solution.exact_period
 
 
 def test_linear_springs_give_the_harmonic_solution_exactly():

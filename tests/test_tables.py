@@ -217,10 +217,13 @@ def test_pendulum_notes_print_the_state_each_variant_starts_from(fig6, fig6_corr
             f"phi0 = {state.phi0:.6g}, omega0 = {state.omega0:.6g}"
         )
         starts.append(state)
-    # The same amplitudes, two states, and with them two reference periods (issue 8: 6.1294, 6.1318).
+    # The same amplitudes, two states, and with them two reference periods: 6.1090 and 6.1112 by
+    # the frequency estimator (issue 10), 6.1294 and 6.1318 by the crossings (issue 8's figures).
     assert starts[0] != starts[1]
-    assert round(fig6[1].data["period"]["z"]["reference"], 4) == 6.1294
-    assert round(fig6_corrected[1].data["period"]["z"]["reference"], 4) == 6.1318
+    assert round(fig6[1].data["period"]["z"]["reference"], 4) == 6.1090
+    assert round(fig6_corrected[1].data["period"]["z"]["reference"], 4) == 6.1112
+    assert round(fig6[1].data["period_crossings"]["z"]["reference"], 4) == 6.1294
+    assert round(fig6_corrected[1].data["period_crossings"]["z"]["reference"], 4) == 6.1318
 
 
 # --- 3. physical cases in seconds ---------------------------------------------------------------

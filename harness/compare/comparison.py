@@ -17,7 +17,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from harness.compare.metrics import difference, max_abs_difference, measured_period, sampled_period
+from harness.compare.metrics import HARMONIC_ORDER, MeasuredPeriod, difference, max_abs_difference, mode_period, sampled_periods
 from harness.core.trajectory import Solution, Trajectory
 
 
@@ -32,8 +32,13 @@ class SourceMetrics:
     first_period_errors : dict
         The same over the first exact period.
     period : float
-        Mean interval between upward zero crossings of x on the dense form (for sampled data:
-        on its samples, `harness.compare.metrics.sampled_period`).
+        The period of ``position`` from the frequency estimator on the dense form
+        (`harness.compare.metrics.mode_period`; for sampled data on its samples,
+        `harness.compare.metrics.sampled_periods`).
+    period_uncertainty : float
+        The estimator's uncertainty of ``period``.
+    period_crossings : float
+        Mean interval between upward zero crossings: the cross-check.
     amplitude : float
         max |x| over the run.
     energy_drift : float
@@ -46,8 +51,14 @@ class SourceMetrics:
     errors: dict[str, float]
     first_period_errors: dict[str, float]
     period: float
+    period_uncertainty: float
+    period_crossings: float
     amplitude: float
     energy_drift: float
+
+
+def _period_fields(measured: MeasuredPeriod) -> dict[str, float]:
+    return {"period": measured.value, "period_uncertainty": measured.uncertainty, "period_crossings": measured.crossings}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,7 +94,7 @@ def compare_samples(
 
     The reference is evaluated at the samples' times from its dense form; the samples are not
     resampled. Signals the samples lack, and the energy drift (no velocities), are NaN; the
-    period is measured on the samples (`harness.compare.metrics.sampled_period`).
+    period is measured on the samples (`harness.compare.metrics.sampled_periods`).
     """
     present = [name for name in signals if name in samples.signals]
     reference_at = reference.evaluate(samples.t)
@@ -99,7 +110,7 @@ def compare_samples(
     metrics = SourceMetrics(
         errors=largest(everywhere),
         first_period_errors=largest(samples.t <= first_period),
-        period=sampled_period(samples, position),
+        **_period_fields(sampled_periods(samples, {position: first_period}, order=HARMONIC_ORDER)[position]),
         amplitude=float(np.max(np.abs(samples[position]))) if position in samples.signals else nan,
         energy_drift=nan,
     )
@@ -127,13 +138,13 @@ def compare(
         The common times.
     first_period : float
         Length of the window of the first-period errors, and the expected period of
-        ``position`` (it sets the crossing scan, `harness.compare.metrics.upward_crossings`).
+        ``position`` (where the estimator looks for it, `harness.compare.metrics.mode_period`).
     signals : sequence of str
         The signals compared (oscillator: z1, z2, x).
     energy : callable
         The energy of a trajectory on the grid, used where it has no "energy" signal.
     position : str
-        The signal whose zero crossings and extremes give period and amplitude.
+        The signal whose fundamental and extremes give period and amplitude.
     data : sequence of Trajectory
         Sampled sources (data files) on their own times, each named by its ``source``, with any
         of ``signals``: compared on their own times (`compare_samples`).
@@ -150,7 +161,7 @@ def compare(
         metrics[solution.source] = SourceMetrics(
             errors=max_abs_difference(on_grid, reference_on_grid, signals),
             first_period_errors=max_abs_difference(on_grid, reference_on_grid, signals, t_max=first_period),
-            period=measured_period(solution, position, period=first_period),
+            **_period_fields(mode_period(solution, position, period=first_period)),
             amplitude=float(np.max(np.abs(on_grid[position]))),
             energy_drift=float(np.max(np.abs(e - e[0]))),
         )

@@ -18,9 +18,11 @@ import numpy as np
 from harness.compare.comparison import compare
 from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_length_flags
 from harness.compare.metrics import (
+    PENDULUM_ORDER,
+    MeasuredPeriod,
     longitudinal_and_swing_periods,
     max_abs_difference,
-    sampled_longitudinal_and_swing_periods,
+    sampled_periods,
 )
 from harness.core.case import ScaledCase
 from harness.core.errors import ParameterError
@@ -101,25 +103,31 @@ class PendulumDetails:
 
     Attributes
     ----------
-    periods : dict
-        source -> {"z": T_z, "phi": T_phi} measured on each source (a data file's on its
-        samples, NaN where it lacks the signal), plus "msm_formula": the MSM's own
-        2 pi/(Gamma1 + Gamma2) and 2 pi/(Gamma5 + Gamma6).
+    measured_periods : dict
+        source -> {"z": T_z, "phi": T_phi} measured on each source by the frequency estimator,
+        with uncertainty and the crossings' cross-check (`harness.compare.metrics.MeasuredPeriod`;
+        a data file's on its samples, NaN where it lacks the signal).
     junction_residual : float
         The reference's largest violation of the balance (36) on the grid.
     waveform_errors : dict or None
         max |source - reference| per signal of the MSM with its phases advanced at the
         reference's measured frequencies 2 pi / T_z and 2 pi / T_phi
         (`PendulumMsmSolution.with_frequencies`): its shape error without phase drift. None
-        where the MSM does not apply or a reference period could not be measured. T_z is
-        measured at the run mean of z, which the 2 Omega_phi ripple biases: at Fig. 6 the MSM's
-        own waveform measures 6.117 against its 2 pi / (Gamma1 + Gamma2) = 6.098, so z keeps
-        some phase drift here (10 swings: z1 0.057, against 0.034 for the MSM itself).
+        where the MSM does not apply or a reference period could not be measured.
+    formula_periods : dict or None
+        The MSM's own 2 pi/(Gamma1 + Gamma2) and 2 pi/(Gamma5 + Gamma6), {"z": ..., "phi": ...}.
     """
 
-    periods: dict[str, dict[str, float]]
+    measured_periods: dict[str, dict[str, MeasuredPeriod]]
     junction_residual: float
     waveform_errors: dict[str, float] | None = None
+    formula_periods: dict[str, float] | None = None
+
+    @property
+    def periods(self) -> dict[str, dict[str, float]]:
+        """source -> {"z": T_z, "phi": T_phi}: the measured values, plus "msm_formula"."""
+        values = {s: {m: p.value for m, p in motions.items()} for s, motions in self.measured_periods.items()}
+        return values | ({"msm_formula": dict(self.formula_periods)} if self.formula_periods else {})
 
 
 PendulumRun = Run[PreparedPendulum, PendulumDetails]
@@ -147,8 +155,10 @@ def prepare(scaled: ScaledCase, options: PendulumOptions) -> PreparedPendulum:
     return PreparedPendulum(scaled, options, state, inversion, reason, turning, timestep)
 
 
-def _flags(prepared: PreparedPendulum, reference_on_grid: Trajectory, periods, mujoco_solution) -> tuple[Flag, ...]:
-    params = prepared.params
+def _flags(
+    prepared: PreparedPendulum, reference_on_grid: Trajectory, details: PendulumDetails, mujoco_solution
+) -> tuple[Flag, ...]:
+    params, periods = prepared.params, details.periods
     least = [float(np.min(reference_on_grid[f"z{i}"])) + zr for i, zr in enumerate(params.static_elongations, start=1)]
     flags = negative_length_flags(params.rest_lengths, least, unit="L_s")
     swing = float(np.max(np.abs(reference_on_grid["phi"])))
@@ -218,27 +228,35 @@ def execute(prepared: PreparedPendulum) -> PendulumRun:
         position=PENDULUM.position,
         data=data,
     )
-    periods = {s.source: longitudinal_and_swing_periods(s) for s in (reference, *sources)}
-    periods.update({samples.source: sampled_longitudinal_and_swing_periods(samples) for samples in data})
-    waveform_errors = None
+    expected = linear_periods(params.chain, params.w)
+    measured_periods = {s.source: longitudinal_and_swing_periods(s, expected) for s in (reference, *sources)}
+    measured_periods.update(
+        {
+            samples.source: sampled_periods(samples, dict(zip(("z", "phi"), expected)), order=PENDULUM_ORDER)
+            for samples in data
+        }
+    )
+    waveform_errors = formula_periods = None
     if msm_solution is not None:
-        periods["msm_formula"] = {"z": msm_solution.longitudinal_period, "phi": msm_solution.swing_period}
-        measured = periods["reference"]
-        if all(math.isfinite(measured[m]) and measured[m] > 0.0 for m in ("z", "phi")):
+        formula_periods = {"z": msm_solution.longitudinal_period, "phi": msm_solution.swing_period}
+        measured = measured_periods["reference"]
+        if all(math.isfinite(measured[m].value) and measured[m].value > 0.0 for m in ("z", "phi")):
             waveform = msm_solution.with_frequencies(
-                2.0 * math.pi / measured["z"], 2.0 * math.pi / measured["phi"], source="msm_waveform"
+                2.0 * math.pi / measured["z"].value, 2.0 * math.pi / measured["phi"].value, source="msm_waveform"
             )
             waveform_errors = max_abs_difference(waveform.evaluate(grid), comparison.trajectories["reference"], SIGNALS)
+    details = PendulumDetails(
+        measured_periods=measured_periods,
+        junction_residual=float(np.max(reference.junction_residual(grid))),
+        waveform_errors=waveform_errors,
+        formula_periods=formula_periods,
+    )
     return Run(
         system=PENDULUM.name,
         prepared=prepared,
         solutions={solution.source: solution for solution in (reference, *sources)},
         comparison=comparison,
-        flags=_flags(prepared, comparison.trajectories["reference"], periods, mujoco_solution),
-        details=PendulumDetails(
-            periods=periods,
-            junction_residual=float(np.max(reference.junction_residual(grid))),
-            waveform_errors=waveform_errors,
-        ),
+        flags=_flags(prepared, comparison.trajectories["reference"], details, mujoco_solution),
+        details=details,
         wall_seconds=time.perf_counter() - started,
     )

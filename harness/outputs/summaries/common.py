@@ -164,7 +164,8 @@ def data_note(data: dict) -> list[str]:
     return [
         f"{block['source']}: {block['path']} ({block['format']}, {block['units']}), {samples} over "
         f"tau in [{block['tau_first']:.6g}, {block['tau_last']:.6g}], compared with the reference at its own times; "
-        f"{lacks} the energy drift (no velocities); its periods are measured on its samples (linear crossings)"
+        f"{lacks} the energy drift (no velocities); its periods are measured on its samples (the frequency "
+        "estimator; the crossings, by linear interpolation, as the check)"
     ]
 
 

@@ -73,6 +73,10 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
             # A data file's, measured on its samples.
             **{s: number(metrics[s].period) for s in sources if s not in STANDARD_SOURCES},
         },
+        # The estimator's uncertainty of each measured period, and the crossings' cross-check
+        # (`harness.compare.metrics.MeasuredPeriod`).
+        "period_uncertainty": {source: number(m.period_uncertainty) for source, m in metrics.items()},
+        "period_crossings": {source: number(m.period_crossings) for source, m in metrics.items()},
         "errors": errors,
         "first_period_errors": first_period_errors,
         "reference_amplitudes": amplitudes,
@@ -101,6 +105,11 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
     data["period_si"] = si_periods(period, scales.omega)
     rows = [
         (f"period (exact {period['exact']:.10g})", *(format_number(period.get(s)) for s in sources)),
+        *per_source_rows(
+            data,
+            (("period uncertainty", "period_uncertainty"), ("period by crossings (check)", "period_crossings")),
+            sources,
+        ),
         *per_source_rows(data, (("amplitude max|x|", "amplitude"), ("energy drift", "energy_drift")), sources),
         *error_rows(data, SIGNALS, sources),
         single_source_row(

@@ -47,6 +47,19 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
     sources = summary_sources(run)
     errors, first_period_errors = error_blocks(run.comparison, SIGNALS, sources)
     measured = run.details.periods
+    measured_periods = run.details.measured_periods
+
+    def per_motion(field: str) -> dict:
+        # A measured period's uncertainty or crossings, per motion, under the period's keys
+        # (the MSM's measured on its waveform as "msm_measured").
+        return {
+            motion: {
+                ("msm_measured" if s == "msm" else s): number(getattr(measured_periods[s][motion], field))
+                for s in measured_periods
+            }
+            for motion in ("z", "phi")
+        }
+
     period = {
         motion: {
             "reference": number(measured["reference"][motion]),
@@ -60,6 +73,11 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
         for motion in ("z", "phi")
     }
     notes = [FIG6_NOTE] if params.w == PRESETS["fig6"].params.w else []
+    if not measured_periods["reference"]["z"].resolved:
+        notes.append(
+            "the reference's periods are near the internal resonance Omega_z = 2 Omega_phi (lines under 3 bins "
+            "2 pi / T_run apart): read each with its uncertainty"
+        )
     scales, state = prepared.scaled.scales, prepared.state
     amplitudes_ref = reference_amplitudes(run.comparison, SIGNALS)
     waveform_errors = {"msm": per_signal(run.details.waveform_errors, SIGNALS)}
@@ -91,6 +109,14 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
         "period": period,
         # Every period in seconds, T_s = T_tau / omega (1 for a dimensionless case).
         "period_si": si_periods(period, scales.omega),
+        # The frequency estimator's uncertainty of each measured period, the crossings'
+        # cross-check, and whether the lowest internal resonance (Omega_z = 2 Omega_phi) leaves
+        # the lines 3 bins 2 pi / T apart (`harness.compare.metrics.MeasuredPeriod`).
+        "period_uncertainty": per_motion("uncertainty"),
+        "period_crossings": per_motion("crossings"),
+        "period_resolved": {
+            ("msm_measured" if s == "msm" else s): bool(measured_periods[s]["z"].resolved) for s in measured_periods
+        },
         "amplitude": {
             "z": {source: amplitude(source, "z") for source in metrics},
             "phi": {source: amplitude(source, "phi") for source in metrics},
@@ -120,6 +146,13 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
     }
     rows = [
         *((f"period {motion}", *(format_number(period[motion][s]) for s in sources)) for motion in ("z", "phi")),
+        *(
+            (
+                f"period {motion} uncertainty",
+                *(format_number(data["period_uncertainty"][motion].get("msm_measured" if s == "msm" else s)) for s in sources),
+            )
+            for motion in ("z", "phi")
+        ),
         single_source_row(
             "period msm measured z, phi",
             sources,

@@ -1,0 +1,116 @@
+"""The pendulum's MSM study (issue 10, Figs. 7-8 and the validity map): numbers, then the sections."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from matplotlib import image
+
+import harness
+from harness.report import pendulum_msm as report
+from harness.report.section import Context
+from harness.solvers.msm.pendulum import Gammas, Variant
+from harness.studies import pendulum_msm as study
+
+
+@pytest.fixture(scope="module")
+def fig6_point():
+    return study.solve_point(study.PendulumPoint(2.5, 0.7, 0.07, 0.27, Variant.PRINTED))
+
+
+def test_a_point_gives_the_formula_periods_of_eqs_41_to_43(fig6_point):
+    gammas = Gammas.of(fig6_point.point.params, 0.07, 0.27)
+    assert fig6_point.formula == {"z": 2 * math.pi / gammas.longitudinal, "phi": 2 * math.pi / gammas.swing}
+
+
+def test_a_point_measures_what_harness_run_measures(fig6_point):
+    run = harness.run("fig6")
+    for motion in ("z", "phi"):
+        # The same reference from the same state, the same estimator: equal to round-off of the
+        # dense output on the two grids (measured 3e-13 relative).
+        assert fig6_point.reference[motion].value == pytest.approx(run.details.periods["reference"][motion], rel=1e-9)
+    for signal in ("z1", "z2", "phi"):
+        amplitude = float(np.max(np.abs(run.comparison.trajectories["reference"][signal])))
+        # Waveform-only errors on two grids (MuJoCo's steps against 20 per unit tau): the sampled
+        # maxima agree to ~(pi/20)^2/2 = 1.2 % of themselves (measured 0.2 %).
+        assert fig6_point.waveform_errors[signal] == pytest.approx(run.details.waveform_errors[signal] / amplitude, rel=0.02)
+
+
+def test_the_variants_share_the_formula_but_not_the_reference(fig6_point):
+    corrected = study.solve_point(study.PendulumPoint(2.5, 0.7, 0.07, 0.27, Variant.CORRECTED))
+    assert corrected.formula == fig6_point.formula
+    # Two starts, two motions: T_z 6.1090 and 6.1112, far apart against their uncertainties.
+    gap = abs(corrected.reference["z"].value - fig6_point.reference["z"].value)
+    assert gap > 10 * (corrected.reference["z"].uncertainty + fig6_point.reference["z"].uncertainty)
+
+
+def test_the_w_axis_keeps_out_of_the_resonance_guard_and_holds_fig6_and_the_edge():
+    ws = study.w_axis(40)
+    assert not any(study.resonance_excluded(w) for w in ws)
+    assert study.FIG7_W in ws
+    assert min(abs(4 * w * w - 1) for w in ws) < 0.06  # the edge of |4 w^2 - 1| < 0.05
+
+
+def test_the_validity_map_on_a_tiny_grid_is_indexed_scale_by_w():
+    result = study.validity_study(w_count=1, scale_count=1, variant=Variant.PRINTED)
+    # w: 0.3, the resonance edge, Fig. 6's 0.7; scales: 0.125 and 1.
+    assert result.ws.size == 3 and result.scales.tolist() == [0.125, 1.0]
+    assert result.period_error_z.shape == (2, 3) == result.waveform_error.shape
+    fig6 = study.solve_point(study.PendulumPoint(2.5, 0.7, 0.07, 0.27, Variant.PRINTED))
+    assert result.period_error_z[1, 2] == fig6.period_errors["z"]
+    # The amplitudes shrink by 8: the MSM's errors shrink with them at w = 0.3 and 0.7
+    # (measured 1.1e-4 against 3.1e-3 and 2.1e-4 against 1.8e-3 in T_z).
+    assert result.period_error_z[0, 0] < result.period_error_z[1, 0]
+    assert result.waveform_error[0, 2] < result.waveform_error[1, 2]
+    # Next to 4 w^2 = 1 the lines are not resolved over 10 swings; at 0.3 and 0.7 they are.
+    assert result.resolved[:, 1].tolist() == [False, False]
+    assert result.resolved[:, [0, 2]].all()
+
+
+def test_largest_valid_scale_reads_each_column_from_the_smallest_scale():
+    scales = np.array([0.1, 0.2, 0.4])
+    values = np.array([[0.001, 0.5, 0.001], [0.02, 0.5, 0.001], [0.002, 0.5, 0.001]])
+    assert study.largest_valid_scale(values, scales, 0.01) == [0.1, None, 0.4]
+
+
+def _png_is_not_blank(path) -> bool:
+    pixels = image.imread(path)
+    return pixels.ndim == 3 and float(np.std(pixels[..., :3])) > 0.01
+
+
+@pytest.mark.parametrize(
+    "build, key",
+    [(report.build_fig7_8, "fig7_8"), (report.build_pendulum_validity, "msm_validity_pendulum")],
+)
+def test_each_section_in_quick_mode_writes_its_figures_and_serialisable_numbers(build, key, tmp_path, monkeypatch):
+    # The smallest grids the axes allow (Fig. 6's point and the resonance edge are always in):
+    # the quick path itself, at test cost.
+    monkeypatch.setitem(report.FIG7_8_RESOLUTION, True, (1, 1, 1))
+    monkeypatch.setitem(report.VALIDITY_RESOLUTION, True, (1, 1))
+    section = build(Context(out=tmp_path, quick=True, executor=None))
+    assert section.key == key
+    assert section.figures
+    for figure in section.figures:
+        assert (tmp_path / figure.file).exists() and _png_is_not_blank(tmp_path / figure.file)
+    json.loads(json.dumps(section.numbers, allow_nan=True))
+    # Fig. 6's period errors are quoted in the body, formatted from the numbers.
+    if key == "msm_validity_pendulum":
+        assert f"{100 * section.numbers['at_fig6']['period_error_z']:.3g} %" in section.body
+    else:
+        fig6 = section.numbers["summary"]["printed"]["fig6_period_error"]
+        assert f"{100 * fig6['z']:.3g} %" in section.body
+        assert section.numbers["mujoco_runs"] >= 2
+
+
+def test_a_point_whose_amplitudes_map_to_no_state_is_kept_unmeasured():
+    # Next to 4 w^2 = 1 at twice Fig. 6's amplitudes the 1 / (4 w^2 - 1) terms of (43) put phi0
+    # beyond pi: there is no motion to start, which the map shows as a hole, not an error.
+    # (w = 0.4855, the first point of the full map below the guard, had phi0 = 3.44.)
+    edge = study.RESONANCE_BAND[0] * 0.999
+    result = study.solve_point(study.PendulumPoint(2.5, edge, 0.14, 0.54, Variant.PRINTED))
+    assert result.no_state is not None and "phi0 must be in (-pi, pi)" in result.no_state
+    assert math.isnan(result.period_errors["z"]) and math.isnan(result.waveform_error)
+    assert math.isfinite(result.formula["z"])
