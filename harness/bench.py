@@ -33,6 +33,11 @@ FIGURES: dict[str, tuple[str, str]] = {
         "MuJoCo steps/s with the numba cfunc spring callback over native polynomial stiffness (Fig. 2(a))",
     ),
     "python_callback_over_native": ("ratio", "the same spring law as a Python callback, steps/s over native"),
+    "user_law_callback_over_cubic": (
+        "ratio",
+        "MuJoCo steps/s with Fig. 2(a)'s springs as user laws (sympy expressions, numba) in the native callback "
+        "over the built-in cubic",
+    ),
     "native_steps_per_s": ("steps/s", "MuJoCo steps per wall-clock second, native polynomial stiffness, Fig. 2(a)"),
     "reference_speedup_vs_ida": ("ratio", "IDA wall time over the reference's, 10 periods of Fig. 2(a) (a lower bound)"),
     "reference_seconds": ("s", "wall time of the reference (DOP853), 10 periods of Fig. 2(a), 2001 points"),
@@ -41,6 +46,14 @@ FIGURES: dict[str, tuple[str, str]] = {
     "ida_x_error": ("L", "max |x - truth| of IDA at rtol 1e-11"),
     "rerun_samples_per_s": ("samples/s", "time samples (15 scalars + 3D scene) written to a recording per second"),
     "check_speedup_2_over_1": ("ratio", "harness check of 6 scenarios: wall time on 1 worker over 2 workers"),
+    "mujoco_batch_speedup_2_over_1": (
+        "ratio",
+        "a MuJoCo batch (4 runs of Fig. 2(a), 10 periods, mu = 1e-4; rollout and finish) on 1 thread over 2 threads",
+    ),
+    "reference_sweep_speedup_2_over_1": (
+        "ratio",
+        "a reference sweep (Figs. 2(a), 2(b), 6 twice, 10 periods) in-process over a warm 2-process pool",
+    ),
 }
 
 
@@ -78,6 +91,36 @@ def step_rates() -> dict[str, float]:
 
     rate(Stiffness.CALLBACK)()  # compile the cfunc outside the timing
     return _interleaved_medians({s.value: rate(s) for s in Stiffness})
+
+
+def user_law_ratio() -> float:
+    """Steps/s of Fig. 2(a) (2 periods) with both cubic laws given as user laws, z*(1 + alpha*z**2)
+    compiled by numba, over the same chain with the built-in cubic: both the native callback."""
+    from harness.core.case import Scales
+    from harness.core.laws import FunctionSpring
+    from harness.core.springs import SeriesChain
+    from harness.solvers.mujoco.oscillator import MujocoChain, simulate_oscillator
+
+    case = PRESETS["fig2a"]
+    state = msm.initial_state(case.params, case.initial)
+    cubic = case.params.chain
+    user = SeriesChain(
+        cubic.stiffnesses, tuple(FunctionSpring.from_expression(f"z*(1 + {s.alpha!r}*z**2)") for s in cubic.springs)
+    )
+
+    def rate(chain: SeriesChain) -> Callable[[], float]:
+        system = MujocoChain.of_chain(chain, scales=Scales(), rest_fractions=case.params.rest_lengths)
+
+        def run() -> float:
+            solution = simulate_oscillator(system, x0=state.z0, v0=state.v0, t_end=12.0, options=MujocoOptions())
+            return solution.steps / solution.wall_seconds
+
+        return run
+
+    runs = {"cubic": rate(cubic), "user": rate(user)}
+    runs["user"]()  # compile the user laws' cfunc outside the timing
+    rates = _interleaved_medians(runs)
+    return rates["user"] / rates["cubic"]
 
 
 def reference_versus_ida() -> dict[str, float]:
@@ -185,6 +228,48 @@ def check_speedup(rounds: int = 3) -> float:
     return times["one"] / times["two"]
 
 
+def sweep_speedups(rounds: int = 3) -> dict[str, float]:
+    """The sweeps' speed-up on 2 workers against 1, each pair interleaved, medians.
+
+    A MuJoCo batch (`harness.solvers.mujoco.batch.run_batch`) on 2 threads against 1, and the
+    tiny-mass reference sweep (`harness.studies.sweep.sweep`) on a 2-process pool against
+    in-process. The pool is started and warmed (imports, numba) before the timing.
+    """
+    from harness.solvers.mujoco.batch import run_batch
+    from harness.solvers.mujoco.oscillator import oscillator_job
+    from harness.studies import tiny_mass
+    from harness.studies.sweep import local_pool, sweep
+
+    prepared = tiny_mass.prepare_case("fig2a", periods=10.0, mu=1e-4)
+    job = oscillator_job(
+        prepared.scaled.physical,
+        x0=prepared.state.z0,
+        v0=prepared.state.v0,
+        t_end=prepared.t_end,
+        options=prepared.options.mujoco,
+    )
+    jobs = [job] * 4
+    run_batch(jobs[:1])  # compile the cfunc outside the timing
+    batch = _interleaved_medians(
+        {threads: (lambda threads=threads: _timed(lambda: run_batch(jobs, threads=threads))) for threads in (1, 2)},
+        rounds=rounds,
+    )
+    points = tiny_mass.PRESETS * 2
+    with local_pool(2) as pool:
+        sweep(tiny_mass.solve_case_reference, points, executor=pool)  # warm both workers
+        references = _interleaved_medians(
+            {
+                "in_process": lambda: _timed(lambda: sweep(tiny_mass.solve_case_reference, points)),
+                "pool": lambda: _timed(lambda: sweep(tiny_mass.solve_case_reference, points, executor=pool)),
+            },
+            rounds=rounds,
+        )
+    return {
+        "mujoco_batch_speedup_2_over_1": batch[1] / batch[2],
+        "reference_sweep_speedup_2_over_1": references["in_process"] / references["pool"],
+    }
+
+
 def measure() -> dict[str, float]:
     rates = step_rates()
     native = rates[Stiffness.NATIVE_POLYNOMIAL.value]
@@ -192,11 +277,13 @@ def measure() -> dict[str, float]:
     return {
         "callback_over_native": rates[Stiffness.CALLBACK.value] / native,
         "python_callback_over_native": rates[Stiffness.PYTHON_CALLBACK.value] / native,
+        "user_law_callback_over_cubic": user_law_ratio(),
         "native_steps_per_s": native,
         "reference_speedup_vs_ida": solvers["ida_seconds"] / solvers["reference_seconds"],
         **solvers,
         "rerun_samples_per_s": statistics.median(recording_throughput(20_000) for _ in range(3)),
         "check_speedup_2_over_1": check_speedup(),
+        **sweep_speedups(),
     }
 
 

@@ -29,21 +29,34 @@ TIMELINE = "tau"
 
 @dataclasses.dataclass(frozen=True)
 class OscillatorScene:
-    """Geometry of the 1-DoF oscillator for the 3D view, lengths in units of L.
+    """Geometry of the 1-DoF oscillator of N springs for the 3D view, lengths in units of L.
 
-    The wall is at x = 0, the junction at ``l10 + z1`` and the body at ``l10 + l20 + z1 + z2``,
-    all on the x axis.
+    The wall is at x = 0, junction k at ``l10 + z1 + ... + lk0 + zk`` and the body at the sum
+    over all N springs, all on the x axis (the paper's two springs: the junction at
+    ``l10 + z1``, the body at ``l10 + l20 + z1 + z2``).
 
     Attributes
     ----------
     rest_lengths : tuple of float
-        (l10, l20), the rest lengths of the springs.
+        (l10, ..., lN0), the rest lengths of the springs, wall side first; the trajectory
+        logged must have z1 ... zN.
     coils : int
         Zig-zag periods drawn per spring.
     """
 
-    rest_lengths: tuple[float, float]
+    rest_lengths: tuple[float, ...]
     coils: int = 8
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rest_lengths", tuple(float(length) for length in self.rest_lengths))
+        if not self.rest_lengths:
+            raise ValueError("an oscillator scene needs at least one spring's rest length")
+
+    @property
+    def junction_names(self) -> tuple[str, ...]:
+        """``junction`` for one junction, ``junction1`` ... for several (entity names)."""
+        count = len(self.rest_lengths) - 1
+        return ("junction",) if count == 1 else tuple(f"junction{k}" for k in range(1, count + 1))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,7 +112,7 @@ def on_x_axis(x: np.ndarray) -> np.ndarray:
 def log_scene_oscillator(
     rec: rr.RecordingStream, scene: OscillatorScene, trajectory: Trajectory
 ) -> tuple[str, ...]:
-    """Log the wall, the two springs, the junction and the body, animated by ``trajectory``.
+    """Log the wall, the N springs, the junctions and the body, animated by ``trajectory``.
 
     At most `MAX_SCENE_FRAMES` frames are logged: the 3D view needs no more, and the springs
     cost a strip per frame.
@@ -111,12 +124,17 @@ def log_scene_oscillator(
     """
     frames = decimate(len(trajectory.t), MAX_SCENE_FRAMES)
     tau = tau_column(trajectory.t[frames])
-    l10, l20 = scene.rest_lengths
+    n = len(scene.rest_lengths)
     zero = np.zeros(len(frames))
-    junction = l10 + trajectory["z1"][frames]
-    body = l10 + l20 + trajectory["z1"][frames] + trajectory["z2"][frames]
+    # The body-side end of each spring: its rest length and elongation added to the last end.
+    ends, end = [], zero
+    for i, rest in enumerate(scene.rest_lengths, start=1):
+        end = end + (rest + trajectory[f"z{i}"][frames])
+        ends.append(end)
+    junctions = scene.junction_names
     half = 0.05
-    parts = ("wall", "spring1", "spring2", "junction", "body")
+    springs = tuple(f"spring{i}" for i in range(1, n + 1))
+    parts = ("wall", *springs, *junctions, "body")
     paths = {name: f"{SCENE_PATH}/{name}" for name in parts}
 
     rec.log(SCENE_PATH, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -129,9 +147,10 @@ def log_scene_oscillator(
         ),
         static=True,
     )
-    points = {"wall": on_x_axis(zero), "junction": on_x_axis(junction), "body": on_x_axis(body)}
-    _log_springs(rec, paths, points, tau, scene.coils, 0.4 * half)
-    _log_junction(rec, paths["junction"], 0.4 * half)
+    points = {name: on_x_axis(y) for name, y in zip(("wall", *junctions, "body"), (zero, *ends))}
+    _log_springs(rec, paths, points, tau, scene.coils, 0.4 * half, ("wall", *junctions, "body"))
+    for name in junctions:
+        _log_junction(rec, paths[name], 0.4 * half)
     # The body's attachment point is its left face, so the box extends to +x from there.
     rec.log(
         paths["body"],
@@ -143,14 +162,15 @@ def log_scene_oscillator(
         ),
         static=True,
     )
-    _log_moving(rec, paths, points, tau, ("junction", "body"))
+    _log_moving(rec, paths, points, tau, (*junctions, "body"))
     return (SCENE_PATH, *paths.values())
 
 
-def _log_springs(rec, paths, points, tau, coils: int, amplitude: float) -> None:
-    """Spring 1 from the anchor ("wall" or "pivot") to the junction, spring 2 on to the body."""
-    anchor = points.get("wall", points.get("pivot"))
-    for name, start, end in (("spring1", anchor, points["junction"]), ("spring2", points["junction"], points["body"])):
+def _log_springs(rec, paths, points, tau, coils: int, amplitude: float, chain: tuple[str, ...]) -> None:
+    """Spring i from point ``chain[i - 1]`` to ``chain[i]``: the anchor ("wall" or "pivot"), the
+    junctions, the body."""
+    for i, (start, end) in enumerate(zip(chain[:-1], chain[1:]), start=1):
+        name, start, end = f"spring{i}", points[start], points[end]
         rec.log(paths[name], rr.LineStrips3D.from_fields(radii=[0.004], colors=[(200, 160, 40)]), static=True)
         # Each (points, 3) strip of the (frames, points, 3) array becomes one row.
         strips = zigzag(start, end, coils, amplitude)
@@ -192,7 +212,7 @@ def log_scene_pendulum(rec: rr.RecordingStream, scene: PendulumScene, trajectory
         rr.Boxes3D(centers=[[0, 0, radius]], half_sizes=[[4 * radius, 4 * radius, radius]], colors=[(120, 120, 120)]),
         static=True,
     )
-    _log_springs(rec, paths, points, tau, scene.coils, radius)
+    _log_springs(rec, paths, points, tau, scene.coils, radius, ("pivot", "junction", "body"))
     _log_junction(rec, paths["junction"], 0.5 * radius)
     rec.log(paths["body"], rr.Ellipsoids3D(radii=[2 * radius], colors=[(31, 119, 180)], fill_mode="solid"), static=True)
     _log_moving(rec, paths, points, tau, ("junction", "body"))

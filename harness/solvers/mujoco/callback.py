@@ -19,6 +19,21 @@ total elongation ``Z = qpos + z_offset`` (`chain_split`). ``slot`` >= 0 names tw
 iteration count; -1 (or ``nuserdata`` too small) starts every solve from the linear split.
 The model then needs ``nuser_jnt >= CHAIN_USER_SIZE``.
 
+A scalar joint carries a polynomial spring of degree d (SI coefficients b_j, b_0 = 0) when its
+user data starts with `POLYNOMIAL_TAG`::
+
+    jnt_user[j] = [POLYNOMIAL_TAG, z_offset, d, b_1, ..., b_d]
+
+and gets ``-(b_1 Z + ... + b_d Z**d)`` (Horner); the model needs ``nuser_jnt >= 3 + d``. A user
+law, a Python function f that numba compiles (`register_function` gives it a process-wide id),
+starts with `FUNCTION_TAG`::
+
+    jnt_user[j] = [FUNCTION_TAG, k * unit, unit, z_offset, law_id]
+
+and gets ``-(k unit f(Z / unit))``. A native callback serves the user laws it was compiled for
+(`native_passive`, one cfunc per set of laws, cached); a law it was not compiled for gets a NaN
+force, so its run diverges at once instead of running without the spring.
+
 The native version is a numba ``cfunc``; it reads ``mjModel``/``mjData`` through raw
 pointers, at byte offsets found once per process by scanning probe models for values the
 Python bindings also expose (`struct_offsets`).
@@ -29,7 +44,7 @@ restores whatever was there before. Order of use::
 
     model = spec.compile()        # 1. compile first: compilation runs the pipeline, and a
                                   #    callback installed then would see a half-built model
-    with native_callback():       # 2. then install
+    with native_callback():       # 2. then install (native_callback(laws_of([model])) for user laws)
         data = mujoco.MjData(model)
         mujoco.mj_step(model, data)
 """
@@ -43,7 +58,7 @@ import dataclasses
 import enum
 import math
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 import mujoco
 import numpy as np
@@ -63,6 +78,29 @@ CHAIN_USER_SIZE = 7
 CHAIN_USERDATA_SIZE = 2
 """``mjData.userdata`` entries a chain's slot holds: the last Z1 and its iteration count."""
 
+POLYNOMIAL_TAG = 7.0203e7 + 4.0
+"""First ``jnt_user`` entry of a polynomial spring: tag, z_offset, degree d, b_1 ... b_d (SI)."""
+
+FUNCTION_TAG = 7.0203e7 + 6.0
+"""First ``jnt_user`` entry of a user law: tag, k * unit, unit, z_offset, law id."""
+
+FUNCTION_USER_SIZE = 5
+"""``jnt_user`` entries a user law needs."""
+
+
+def polynomial_user(coefficients: Iterable[float], offset: float) -> list[float]:
+    """The ``jnt_user`` row of a polynomial spring: force -(sum_j b_j Z^j), b = (b_1, ..., b_d), SI."""
+    b = [float(value) for value in coefficients]
+    if not b:
+        raise ValueError("a polynomial spring needs at least b_1")
+    return [POLYNOMIAL_TAG, float(offset), float(len(b)), *b]
+
+
+def function_user(law_id: int, k: float, unit: float, offset: float) -> list[float]:
+    """The ``jnt_user`` row of user law ``law_id`` (`register_function`): force -(k unit f(Z / unit))."""
+    return [FUNCTION_TAG, k * unit, unit, float(offset), float(law_id)]
+
+
 #: Newton iterations after which `chain_split` stops; bisection alone would close the bracket
 #: [0, Z] to an ulp within about 1100 halvings from any start. Measured on the presets
 #: (tests/test_eliminated.py), counting the last iteration that finds the step below an ulp: at
@@ -73,9 +111,29 @@ CHAIN_MAX_ITERATIONS = 200
 _SCALAR_JOINTS = (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
 
 
-class CallbackKind(enum.Enum):
-    NATIVE = "the native passive callback"
-    PYTHON = "the Python passive callback"
+@dataclasses.dataclass(frozen=True)
+class CallbackKind:
+    """Which harness callback holds MuJoCo's hook: the Python one, or the native one compiled for
+    these user laws (ids of `register_function`; empty for the built-in laws only)."""
+
+    native: bool
+    laws: frozenset[int] = frozenset()
+
+    @property
+    def value(self) -> str:
+        if not self.native:
+            return "the Python passive callback"
+        if not self.laws:
+            return "the native passive callback"
+        return f"the native passive callback with user laws {', '.join(law_name(i) for i in sorted(self.laws))}"
+
+    def serves(self, other: CallbackKind) -> bool:
+        """True when a run that needs ``other`` can share this callback: a native callback serves
+        every set of user laws it was compiled for, and any subset of it."""
+        return self == other or (self.native and other.native and other.laws <= self.laws)
+
+
+PYTHON = CallbackKind(native=False)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -194,8 +252,60 @@ def _verify(offsets: StructOffsets, model: mujoco.MjModel, data: mujoco.MjData) 
 
 
 _offsets: StructOffsets | None = None
-_native = None
+#: The compiled native callbacks, one per set of user laws (frozenset of ids); never freed, so a
+#: pointer MuJoCo holds always stays valid.
+_natives: dict[frozenset[int], object] = {}
 _build_lock = threading.Lock()
+
+
+@dataclasses.dataclass(frozen=True)
+class _UserLaw:
+    function: Callable[[float], float]
+    compiled: Callable[[float], float]
+
+
+#: Every user law registered in this process, by id (ids start at 1; 0 is never a law).
+_user_laws: dict[int, _UserLaw] = {}
+_law_ids: dict[Callable[[float], float], int] = {}
+
+
+def register_function(function: Callable[[float], float], compiled: Callable[[float], float] | None = None) -> int:
+    """The id under which the callbacks evaluate the user law ``function`` (one float in and out).
+
+    The same function (by identity) always gets the same id. ``compiled`` is its numba
+    dispatcher (nopython), compiled here from ``function`` when not given; the native callback
+    calls it, the Python callback calls ``function``.
+    """
+    with _build_lock:
+        if function in _law_ids:
+            return _law_ids[function]
+    if compiled is None:
+        from numba import njit
+
+        compiled = njit(function)
+    with _build_lock:
+        law_id = _law_ids.setdefault(function, len(_law_ids) + 1)
+        _user_laws.setdefault(law_id, _UserLaw(function, compiled))
+        return law_id
+
+
+def law_name(law_id: int) -> str:
+    """``module:function`` of a registered user law (or ``#id`` if unknown)."""
+    law = _user_laws.get(law_id)
+    if law is None:
+        return f"#{law_id}"
+    return f"{getattr(law.function, '__module__', '?')}:{getattr(law.function, '__qualname__', '?')}"
+
+
+def laws_of(models: Iterable[mujoco.MjModel]) -> frozenset[int]:
+    """The user laws (ids) the joints of ``models`` carry: what their native callback must serve."""
+    laws: set[int] = set()
+    for model in models:
+        if model.nuser_jnt < FUNCTION_USER_SIZE:
+            continue
+        rows = model.jnt_user[model.jnt_user[:, 0] == FUNCTION_TAG]
+        laws.update(int(value) for value in rows[:, 4])
+    return frozenset(laws)
 
 
 def struct_offsets() -> StructOffsets:
@@ -243,7 +353,35 @@ def chain_split(total: float, k1: float, cubic1: float, k2: float, cubic2: float
     return z1, CHAIN_MAX_ITERATIONS + 1
 
 
-def _compile(offsets: StructOffsets):
+def _law_dispatch(laws: Iterable[int]):
+    """An njit function ``evaluate(law_id, z)`` calling the compiled user law ``law_id``, NaN for
+    any other id: one comparison per law, chained through closures (each law a compile-time
+    constant of its link)."""
+    from numba import njit
+
+    @njit
+    def unknown(law, z):
+        return math.nan
+
+    evaluate = unknown
+    for law_id in sorted(laws):
+        evaluate = _dispatch_link(float(law_id), _user_laws[law_id].compiled, evaluate)
+    return evaluate
+
+
+def _dispatch_link(law_id: float, function, rest):
+    from numba import njit
+
+    @njit
+    def evaluate(law, z):
+        if law == law_id:
+            return function(z)
+        return rest(law, z)
+
+    return evaluate
+
+
+def _compile(offsets: StructOffsets, laws: frozenset[int] = frozenset()):
     from llvmlite import ir
     from numba import cfunc, njit, types
     from numba.extending import intrinsic
@@ -277,7 +415,9 @@ def _compile(offsets: StructOffsets):
     nuserdata_at, userdata_at = offsets.nuserdata, offsets.userdata
     tag, slide, hinge = SPRING_TAG, _SCALAR_JOINTS[0], _SCALAR_JOINTS[1]
     chain_tag, chain_size, slot_size = CHAIN_TAG, CHAIN_USER_SIZE, CHAIN_USERDATA_SIZE
+    polynomial_tag, function_tag, function_size = POLYNOMIAL_TAG, FUNCTION_TAG, FUNCTION_USER_SIZE
     split = njit(chain_split)
+    evaluate = _law_dispatch(laws)
 
     # Offsets are compile-time constants of this closure; no on-disk cache, so a different
     # MuJoCo build can never run code compiled for another layout.
@@ -308,18 +448,33 @@ def _compile(offsets: StructOffsets):
                 if warm:
                     userdata[slot] = z1
                     userdata[slot + 1] = iterations
+            elif user[u] == polynomial_tag and (jtype[j] == slide or jtype[j] == hinge):
+                degree = int(user[u + 2])
+                if 1 <= degree and 3 + degree <= nuser:
+                    z = qpos[qposadr[j]] + user[u + 1]
+                    force = user[u + 2 + degree]
+                    for i in range(degree - 1, 0, -1):
+                        force = force * z + user[u + 2 + i]
+                    qfrc[dofadr[j]] -= force * z
+            elif user[u] == function_tag and nuser >= function_size and (jtype[j] == slide or jtype[j] == hinge):
+                z = (qpos[qposadr[j]] + user[u + 3]) / user[u + 2]
+                qfrc[dofadr[j]] -= user[u + 1] * evaluate(user[u + 4], z)
 
     return passive
 
 
-def native_passive():
-    """The compiled callback (a numba ``CFunc``); install its ``.ctypes``, never the object."""
-    global _native
+def native_passive(laws: Iterable[int] = ()):
+    """The callback compiled for the user laws ``laws`` (ids; a numba ``CFunc``, cached per set);
+    install its ``.ctypes``, never the object. Without laws: the built-in laws only."""
+    key = frozenset(int(law) for law in laws)
+    unknown = sorted(key - set(_user_laws))
+    if unknown:
+        raise ValueError(f"user laws {unknown} are not registered (register_function)")
     offsets = struct_offsets()
     with _build_lock:
-        if _native is None:
-            _native = _compile(offsets)
-        return _native
+        if key not in _natives:
+            _natives[key] = _compile(offsets, key)
+        return _natives[key]
 
 
 def python_passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -332,6 +487,7 @@ def python_passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
             continue
         z = d.qpos[m.jnt_qposadr[j]] + user[3]
         d.qfrc_passive[m.jnt_dofadr[j]] -= user[1] * z + user[2] * z**3
+    _python_laws(m, d)
     if m.nuser_jnt < CHAIN_USER_SIZE:
         return
     for j in range(m.njnt):
@@ -348,12 +504,32 @@ def python_passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
             d.userdata[slot : slot + 2] = (z1, iterations)
 
 
+def _python_laws(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    """The polynomial and user-law rows of `python_passive`."""
+    for j in range(m.njnt):
+        user = m.jnt_user[j]
+        if m.jnt_type[j] not in _SCALAR_JOINTS:
+            continue
+        if user[0] == POLYNOMIAL_TAG and 1 <= int(user[2]) and 3 + int(user[2]) <= m.nuser_jnt:
+            degree = int(user[2])
+            z = d.qpos[m.jnt_qposadr[j]] + user[1]
+            force = user[2 + degree]
+            for i in range(degree - 1, 0, -1):
+                force = force * z + user[2 + i]
+            d.qfrc_passive[m.jnt_dofadr[j]] -= force * z
+        elif user[0] == FUNCTION_TAG and m.nuser_jnt >= FUNCTION_USER_SIZE:
+            law = _user_laws.get(int(user[4]))
+            z = (d.qpos[m.jnt_qposadr[j]] + user[3]) / user[2]
+            d.qfrc_passive[m.jnt_dofadr[j]] -= user[1] * (math.nan if law is None else law.function(float(z)))
+
+
 class _GlobalHook:
     """One of MuJoCo's process-global hooks, held by reference count.
 
-    The first holder installs its target, later holders of the same kind share it, and the last
-    one out restores whatever was there before; a holder of another kind is refused while it
-    is held. The lock makes this safe across threads: no run ever sees the hook vanish.
+    The first holder installs its target, later holders share it when its kind serves theirs
+    (``kind.serves(other)``: the same kind, or a native callback compiled for more user laws),
+    and the last one out restores whatever was there before; any other holder is refused while
+    it is held. The lock makes this safe across threads: no run ever sees the hook vanish.
     """
 
     def __init__(self, get, set_) -> None:
@@ -364,9 +540,9 @@ class _GlobalHook:
         self.previous = None
 
     @contextlib.contextmanager
-    def hold(self, target, kind: enum.Enum) -> Iterator[None]:
+    def hold(self, target, kind) -> Iterator[None]:
         with self.lock:
-            if self.count and self.kind is not kind:
+            if self.count and not self.kind.serves(kind):
                 raise RuntimeError(f"{self.kind.value} is installed; cannot install {kind.value}")
             if self.count == 0:
                 self.previous = self.get()
@@ -386,15 +562,21 @@ class _GlobalHook:
 _passive = _GlobalHook(mujoco.get_mjcb_passive, mujoco.set_mjcb_passive)
 
 
-def native_callback() -> contextlib.AbstractContextManager[None]:
-    """Hold the native harness callback installed for the ``with`` block (compile models first)."""
+def native_callback(laws: Iterable[int] = ()) -> contextlib.AbstractContextManager[None]:
+    """Hold the native harness callback installed for the ``with`` block (compile models first).
+
+    ``laws``: the user laws (ids, `laws_of`) the models stepped inside need. A callback already
+    held serves the block if it was compiled for all of them; one compiled for other laws is
+    held by another run, and this raises `RuntimeError` (one passive hook per process).
+    """
+    laws = frozenset(int(law) for law in laws)
     # Build before taking the lock: the first numba compilation takes a second or so.
-    return _passive.hold(native_passive().ctypes, CallbackKind.NATIVE)
+    return _passive.hold(native_passive(laws).ctypes, CallbackKind(native=True, laws=laws))
 
 
 def python_callback() -> contextlib.AbstractContextManager[None]:
     """Hold the pure-Python harness callback installed for the ``with`` block (benchmark only)."""
-    return _passive.hold(python_passive, CallbackKind.PYTHON)
+    return _passive.hold(python_passive, PYTHON)
 
 
 def installed_callback_count() -> int:
@@ -405,6 +587,9 @@ def installed_callback_count() -> int:
 
 class _WarningCapture(enum.Enum):
     CAPTURE = "the harness warning capture"
+
+    def serves(self, other: _WarningCapture) -> bool:
+        return self is other
 
 
 #: MuJoCo's default warning handler appends to MUJOCO_LOG.TXT in the working directory, so a

@@ -1,7 +1,8 @@
 """What every MuJoCo run shares: model edits, the stepping loop, and its dimensionless result.
 
 Systems build their model (`harness.solvers.mujoco.oscillator`, `.pendulum`) with the edits
-here, step it with `run_steps` and wrap the samples in a `MujocoSolution`.
+here into a `StepJob`, step it with `run_steps` (or many at once on threads,
+`harness.solvers.mujoco.batch`) and wrap the samples in a `MujocoSolution`.
 """
 
 from __future__ import annotations
@@ -13,14 +14,15 @@ import functools
 import importlib.resources
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from harness.core.errors import OptionError
+from harness.core.errors import OptionError, ParameterError
+from harness.core.springs import SpringLaw, describe
 from harness.core.trajectory import Trajectory
 from harness.core.validation import require_finite
 from harness.solvers.mujoco import callback
@@ -154,10 +156,67 @@ def set_spring(joint: mujoco.MjsJoint, k: float, k_cubic: float, offset: float, 
         joint.userdata = [callback.SPRING_TAG, k, k_cubic, offset]
 
 
-def installed(stiffness: Stiffness):
-    """The context holding the passive callback ``stiffness`` needs (none for native stiffness)."""
+def set_law(
+    joint: mujoco.MjsJoint, k: float, law: SpringLaw, unit: float, offset: float, stiffness: Stiffness
+) -> int:
+    """Spring force -k unit f(Z / unit), Z = qpos + offset [m], for the dimensionless law f in the
+    length unit ``unit`` [m]; returns the ``jnt_user`` entries the joint needs.
+
+    A polynomial law (``polynomial_coefficients``) has the SI coefficients b_j = k a_j unit^(1-j):
+    an odd cubic (linear, cubic) becomes the cubic spring of `set_spring`, others a polynomial
+    row of the callback; native stiffness expresses degree <= 3. Any other law must give
+    ``native_functions()`` (f compiled by numba), evaluated by the native callback as a user law.
+
+    Raises
+    ------
+    OptionError
+        Native stiffness for a law it cannot express.
+    ParameterError
+        A law that is neither polynomial nor compilable.
+    """
+    coefficients = getattr(law, "polynomial_coefficients", lambda: None)()
+    if coefficients is not None:
+        b = [k * a * unit ** (1 - j) for j, a in enumerate(coefficients) if j >= 1]
+        while len(b) > 1 and b[-1] == 0.0:
+            b.pop()
+        if len(b) <= 3 and (len(b) < 2 or b[1] == 0.0):
+            set_spring(joint, b[0], b[2] if len(b) == 3 else 0.0, offset, stiffness)
+            return callback.USER_SIZE
+        if stiffness is Stiffness.NATIVE_POLYNOMIAL:
+            if len(b) > 3:
+                raise OptionError(
+                    f"stiffness native_polynomial expresses laws of degree <= 3 (MuJoCo's -(a d + b d^2 + c d^3)), "
+                    f"got {describe(law)} of degree {len(b)}"
+                )
+            joint.stiffness = [*b, 0.0, 0.0][:3]
+            joint.springref = -offset
+            joint.userdata = [0.0] * callback.USER_SIZE
+            return callback.USER_SIZE
+        joint.stiffness = [0.0, 0.0, 0.0]
+        joint.springref = 0.0
+        joint.userdata = callback.polynomial_user(b, offset)
+        return len(joint.userdata)
+    native = getattr(law, "native_functions", None)
+    if native is None:
+        raise ParameterError(
+            f"spring law {describe(law)} must be a polynomial or give native_functions() (numba) for MuJoCo"
+        )
+    if stiffness is Stiffness.NATIVE_POLYNOMIAL:
+        raise OptionError(f"stiffness native_polynomial expresses polynomial laws only, got {describe(law)}")
+    compiled = native()[0]
+    # Keyed by the Python function where the law has one: laws rebuilt from it share an id.
+    law_id = callback.register_function(getattr(law, "force_function", compiled), compiled)
+    joint.stiffness = [0.0, 0.0, 0.0]
+    joint.springref = 0.0
+    joint.userdata = callback.function_user(law_id, k, unit, offset)
+    return callback.FUNCTION_USER_SIZE
+
+
+def installed(stiffness: Stiffness, models: Sequence[mujoco.MjModel] = ()):
+    """The context holding the passive callback ``stiffness`` needs for ``models`` (none for
+    native stiffness): the native one serves the user laws their joints carry."""
     if stiffness is Stiffness.CALLBACK:
-        return callback.native_callback()
+        return callback.native_callback(callback.laws_of(models))
     if stiffness is Stiffness.PYTHON_CALLBACK:
         return callback.python_callback()
     return contextlib.nullcontext()
@@ -202,7 +261,7 @@ def run_steps(
     bound = np.asarray(bound, dtype=float)
     badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
     done = steps
-    with installed(stiffness), callback.captured_warnings():
+    with installed(stiffness, (model,)), callback.captured_warnings():
         data = mujoco.MjData(model)
         data.qpos[:] = qpos0
         data.qvel[:] = qvel0
@@ -224,6 +283,22 @@ def run_steps(
         wall = time.perf_counter() - started
         warned = data.warning[badqacc].number > 0
 
+    return cut_at_divergence(times, qpos, qvel, done=done, warned=warned, bound=bound, omega=omega, wall=wall)
+
+
+def cut_at_divergence(
+    times: np.ndarray,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    *,
+    done: int,
+    warned: bool,
+    bound: np.ndarray,
+    omega: float,
+    wall: float,
+) -> StepRun:
+    """The `StepRun` of samples 0..``done``, cut just before the first with some |qpos_i| >=
+    bound_i (or not finite), or before sample ``done`` if MuJoCo warned there."""
     bad = np.flatnonzero(~np.all(np.abs(qpos[: done + 1]) < bound, axis=1))
     diverged_at = None
     if bad.size or warned:
@@ -231,6 +306,61 @@ def run_steps(
         diverged_at = float(times[first_bad] * omega)
         done = max(first_bad - 1, 1)
     return StepRun(times[: done + 1], qpos[: done + 1], qvel[: done + 1], done, diverged_at, wall)
+
+
+@dataclasses.dataclass(frozen=True)
+class StepJob:
+    """A MuJoCo run ready to step: the compiled model, its start and bound [SI], and how its
+    samples become a `MujocoSolution`.
+
+    `run` steps it alone (`run_steps`); `harness.solvers.mujoco.batch.run_batch` steps many
+    on several threads, with bitwise the same samples.
+
+    Attributes
+    ----------
+    model : MjModel
+        Compiled before the callback is installed (`harness.solvers.mujoco.callback`).
+    qpos0, qvel0 : ndarray
+        The state at tau = 0, SI.
+    t_end, h : float
+        End time and step, tau units.
+    omega : float
+        1/tau in SI (rad/s).
+    bound : ndarray
+        Divergence bound on |qpos| (`run_steps`).
+    stiffness : Stiffness
+    finish : callable
+        ``finish(step_run) -> MujocoSolution``: the system's dimensionless signals and rates.
+    """
+
+    model: mujoco.MjModel
+    qpos0: np.ndarray
+    qvel0: np.ndarray
+    t_end: float
+    h: float
+    omega: float
+    bound: np.ndarray
+    stiffness: Stiffness
+    finish: Callable[[StepRun], MujocoSolution]
+
+    @property
+    def steps(self) -> int:
+        return steps_to(self.t_end, self.h)
+
+    def run(self) -> MujocoSolution:
+        """Step on this thread (`run_steps`) and finish."""
+        return self.finish(
+            run_steps(
+                self.model,
+                self.qpos0,
+                self.qvel0,
+                t_end=self.t_end,
+                h=self.h,
+                omega=self.omega,
+                bound=self.bound,
+                stiffness=self.stiffness,
+            )
+        )
 
 
 def solution_of_run(

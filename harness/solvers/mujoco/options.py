@@ -2,16 +2,26 @@
 
 This module does not import MuJoCo, so a run's options are validated before the heavy imports.
 
-The stiffest motion of the tiny-mass model is the junction's own (fast) mode, with frequency
-omega_j^2 = (k1 f1'(Z1) + k2 f2'(Z2)) / (mu m); its largest value over the motion is at the
-turning point, where the elongations are largest. In tau units (omega_j / omega),
+The stiffest motion of the tiny-mass model is the junctions' own (fast) motion. With the body
+held, junctions of mass mu m between springs of stiffness kappa_i = k_i f_i'(Z_i) oscillate in
+modes of frequencies omega^2 = eigenvalues of K / (mu m), K tridiagonal with K_kk = kappa_k +
+kappa_(k+1) and K_k,k+1 = -kappa_(k+1) (`harness.systems.oscillator.equations.junction_frequency`).
+In tau units, with c_i = k_i / k_e, and for one junction (N = 2),
 
-    omega_j,max^2 = (c1 f1'(Z1max) + c2 f2'(Z2max)) / mu,    c_i = k_i / k_e.
+    omega_j,max^2 = (c1 f1'(Z1max) + c2 f2'(Z2max)) / mu.
+
+The largest value over the motion decides: at the turning point for hardening laws, where the
+elongations are largest, at rest for softening ones; the rule takes the largest over both
+turning points, rest and 15 forces between each turning point and rest (`FORCE_SAMPLES`).
 
 The default step is h = 1 / omega_j,max. The limits on h omega_j,max were measured here with
 the harness model (bisecting h until the fast mode grows): RK4 is stable to about 2.8 (the
 classical RK4 interval on the imaginary axis is 2 sqrt 2 = 2.83), semi-implicit Euler and
 implicitfast to 2 (MuJoCo never treats callback stiffness implicitly).
+
+One spring (N = 1) has no junction: the fastest mode is the body's own, omega_b^2 = c1 f1'(Z1),
+the same largest over the motion, and h = 1 / omega_j,max would resolve a period in about six
+steps. Its default is h = 1 / (`BODY_STEPS_PER_RADIAN` omega_b,max) instead.
 """
 
 from __future__ import annotations
@@ -20,9 +30,12 @@ import dataclasses
 import enum
 import math
 
+import numpy as np
+
 from harness.core.errors import OptionError
 from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.validation import require_finite
+from harness.systems.oscillator.equations import junction_frequency
 
 
 class Integrator(enum.Enum):
@@ -48,6 +61,16 @@ class SlowStart(enum.Enum):
 
 #: max stable h * omega_j,max (see module docstring).
 STABILITY_LIMIT = {Integrator.RK4: 2.8, Integrator.EULER: 2.0, Integrator.IMPLICITFAST: 2.0}
+
+#: Steps per radian of the body's fastest motion when no junction sets the step (N = 1): 1068
+#: steps per period of that motion, the eliminated-junction model's default (RK4 x error 1e-9 of
+#: the amplitude over 10 periods, `harness.solvers.mujoco.eliminated.DEFAULT_TARGET`).
+BODY_STEPS_PER_RADIAN = 1068 / (2.0 * math.pi)
+
+#: Forces sampled between each turning point and rest when looking for the stiffest point of
+#: the motion (besides the turning points and rest themselves): a law whose stiffness peaks in
+#: between is found to this resolution.
+FORCE_SAMPLES = 15
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,7 +119,11 @@ class MujocoOptions:
 
 @dataclasses.dataclass(frozen=True)
 class Timestep:
-    """The MuJoCo step in tau units and the limit it was checked against."""
+    """The MuJoCo step in tau units and the limit it was checked against.
+
+    ``omega_j_max`` is the fastest mode's frequency (`fastest_frequency`): the junctions', or the
+    body's for a chain of one spring.
+    """
 
     h: float
     limit: float
@@ -104,17 +131,36 @@ class Timestep:
     integrator: Integrator
 
 
+def fastest_frequency(chain: SeriesChain, turning: TurningPoint, *, mu: float) -> float:
+    """omega_j,max (1/tau units): the fastest junction mode's frequency, largest over the motion;
+    the body's own for a chain without junction (module docstring)."""
+    points = [turning.elongations]
+    for end in (turning, turning.lower):
+        if end is None:
+            continue
+        points += [chain.elongations(end.force * s) for s in np.arange(FORCE_SAMPLES, 0, -1) / (FORCE_SAMPLES + 1)]
+    points.append(tuple(0.0 * z for z in turning.elongations))
+    if turning.lower is not None:
+        points.append(turning.lower.elongations)
+    if len(chain.springs) == 1:
+        # The body's mass is the unit: omega_b^2 = dF/dx.
+        return max(1.0 / math.sqrt(chain.compliance(z)) for z in points)
+    return max(junction_frequency(chain, z, mu=mu) for z in points)
+
+
 def choose_timestep(
     chain: SeriesChain, turning: TurningPoint, options: MujocoOptions, *, skip_checks: bool = False
 ) -> Timestep:
-    """The default step 1/omega_j,max, or ``options.dt`` if it is within the stability limit.
+    """The default step (module docstring), or ``options.dt`` if it is within the stability limit.
 
     ``skip_checks=True`` accepts any ``dt`` (for showing that divergence is detected).
     """
-    omega_j = chain.junction_frequency(turning.elongations, mu=options.mu)
+    omega_j = fastest_frequency(chain, turning, mu=options.mu)
     integrator = options.integrator
     limit = STABILITY_LIMIT[integrator] / omega_j
     if options.dt is None:
+        if len(chain.springs) == 1:
+            return Timestep(1.0 / (BODY_STEPS_PER_RADIAN * omega_j), limit, omega_j, integrator)
         return Timestep(1.0 / omega_j, limit, omega_j, integrator)
     if options.dt > limit and not skip_checks:
         raise OptionError(

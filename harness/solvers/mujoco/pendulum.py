@@ -63,6 +63,8 @@ motion reaches: `harness.systems.pendulum.equations.turning_point` bounds it by 
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 
@@ -72,11 +74,12 @@ from harness.core.trajectory import Trajectory
 from harness.solvers.mujoco.engine import (
     DIVERGENCE_FACTOR,
     MujocoSolution,
+    StepJob,
+    StepRun,
     configure,
     fast_cycles_steps,
     require_end,
     model_path,
-    run_steps,
     scale_visuals,
     set_mass,
     set_spring,
@@ -151,7 +154,31 @@ def simulate_pendulum(
     timestep: Timestep | None = None,
     skip_checks: bool = False,
 ) -> MujocoSolution:
-    """Run the spring pendulum in MuJoCo from the bob's state to tau = t_end.
+    """Run the spring pendulum in MuJoCo from the bob's state to tau = t_end: `pendulum_job`
+    (same arguments), stepped on this thread.
+
+    Returns
+    -------
+    MujocoSolution
+        ``samples`` with z1, z2, z (= z1 + z2), phi, v (= z1' + z2'), omega (= phi') and the
+        energy of the model (`harness.systems.pendulum.equations.energy`); Hermite ``evaluate``.
+    """
+    return pendulum_job(
+        physical, state=state, t_end=t_end, options=options, turning=turning, timestep=timestep, skip_checks=skip_checks
+    ).run()
+
+
+def pendulum_job(
+    physical: PhysicalPendulumParams,
+    *,
+    state: PendulumState,
+    t_end: float,
+    options: MujocoOptions,
+    turning: TurningPoint | None = None,
+    timestep: Timestep | None = None,
+    skip_checks: bool = False,
+) -> StepJob:
+    """The MuJoCo run of the spring pendulum from the bob's state to tau = t_end, ready to step.
 
     Parameters
     ----------
@@ -171,9 +198,8 @@ def simulate_pendulum(
 
     Returns
     -------
-    MujocoSolution
-        ``samples`` with z1, z2, z (= z1 + z2), phi, v (= z1' + z2'), omega (= phi') and the
-        energy of the model (`harness.systems.pendulum.equations.energy`); Hermite ``evaluate``.
+    StepJob
+        Its ``finish`` gives the `MujocoSolution` (`simulate_pendulum`).
 
     Raises
     ------
@@ -191,7 +217,7 @@ def simulate_pendulum(
         turning = turning_point(params, state, mu=mu)
     if timestep is None:
         timestep = choose_timestep(chain, turning, options, skip_checks=skip_checks)
-    h, omega_j = timestep.h, timestep.omega_j_max
+    h = timestep.h
     z1, z1_rate = manifold.start(state, correct=options.slow_start is SlowStart.FIRST_ORDER)
 
     model = build_pendulum_model(physical, options, h)
@@ -201,8 +227,24 @@ def simulate_pendulum(
     # Slides: a bounded motion stays within the deviation bound; the angle may wind freely.
     slide_bound = DIVERGENCE_FACTOR * max(deviation_bound(params, turning), 1e-3) * length
     bound = np.array([np.inf, slide_bound, slide_bound])
-    run = run_steps(model, qpos0, qvel0, t_end=t_end, h=h, omega=omega, bound=bound, stiffness=options.stiffness)
+    finish = functools.partial(
+        _solution, physical=physical, manifold=manifold, t_end=t_end, timestep=timestep, options=options
+    )
+    return StepJob(model, qpos0, qvel0, t_end, h, omega, bound, options.stiffness, finish)
 
+
+def _solution(
+    run: StepRun,
+    *,
+    physical: PhysicalPendulumParams,
+    manifold: PendulumManifold,
+    t_end: float,
+    timestep: Timestep,
+    options: MujocoOptions,
+) -> MujocoSolution:
+    params, chain, mu = manifold.params, manifold.chain, options.mu
+    length, omega = physical.scales.length, physical.scales.omega
+    h, omega_j = timestep.h, timestep.omega_j_max
     tau = run.times * omega
     phi = run.qpos[:, 0]
     omega_s = run.qvel[:, 0] / omega
@@ -233,8 +275,9 @@ def simulate_pendulum(
         ),
     }
 
-    fast = fast_cycles_steps(run.steps, omega_j, h)
-    fast_mode = max(abs(z[i, 0] - manifold.z1(u[i], v[i], phi[i], omega_s[i])) for i in range(fast + 1))
+    fast = fast_cycles_steps(run.steps, omega_j, h) + 1
+    # The manifold takes arrays: one vectorised chain split, not one per sample.
+    fast_mode = np.max(np.abs(z[:fast, 0] - manifold.z1(u[:fast], v[:fast], phi[:fast], omega_s[:fast])))
     return solution_of_run(
         run, samples=samples, rates=rates, t_end=t_end, timestep=timestep, options=options, fast_mode=fast_mode
     )

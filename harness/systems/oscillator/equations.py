@@ -3,7 +3,7 @@
 Units of `harness.systems.oscillator.params`: time tau = omega t, lengths in L, forces in k_e L,
 energies in k_e L^2. The massless junction makes every spring carry the chain force F (the
 balance (6), `harness.core.springs.SeriesChain`), so the state of the DAE (5)-(6) is the body's
-(x, v) alone; the tiny-mass model of MuJoCo adds the junction's own (z1, z1').
+(x, v) alone; the tiny-mass model of MuJoCo adds the junctions' own positions and velocities.
 
 Solvers call these definitions; the native copies (`harness.solvers.reference.dop853`, the
 passive callback) are tested against them.
@@ -13,20 +13,25 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
+import operator
 from collections.abc import Callable
 
 import numpy as np
 
 from harness.core.springs import SeriesChain
-from harness.systems.oscillator.params import OscillatorParams
 
 
-def energy(chain: SeriesChain, elongations, v, *, mu: float = 0.0, junction_rate=0.0):
-    """E = v^2/2 + mu z1'^2/2 + sum_i c_i P_i(z_i): body, junction of mass mu, springs.
+def energy(chain: SeriesChain, elongations, v, *, mu: float = 0.0, junction_rates=()):
+    """E = v^2/2 + sum_k mu y_k'^2/2 + sum_i c_i P_i(z_i): body, junctions of mass mu each, springs.
 
-    Elementwise. ``mu = 0`` is the massless DAE, whose junction has no kinetic energy.
+    ``junction_rates`` are the junctions' velocities y_k' (y_k = z_1 + ... + z_k, k = 1..N-1).
+    Elementwise. ``mu = 0`` is the massless DAE, whose junctions have no kinetic energy.
     """
-    return 0.5 * v * v + 0.5 * mu * junction_rate * junction_rate + chain.potential(elongations)
+    kinetic = 0.5 * v * v
+    for rate in junction_rates:
+        kinetic = kinetic + 0.5 * mu * rate * rate
+    return kinetic + chain.potential(elongations)
 
 
 def massless_energy(chain: SeriesChain, x, v):
@@ -48,52 +53,172 @@ def reduced_rhs(chain: SeriesChain) -> Callable[[float, np.ndarray], list[float]
     return rhs
 
 
-@dataclasses.dataclass(frozen=True)
-class OscillatorManifold:
-    """The slow manifold of a junction of mass mu: force balance plus its first-order shift.
+def _total(terms):
+    """terms[0] + terms[1] + ...: no leading 0, so a single term is returned bit for bit."""
+    return functools.reduce(operator.add, terms)
 
-    To first order in mu the junction sits off the balance by delta, the offset whose force
-    imbalance gives it the acceleration the slow motion demands.
+
+@dataclasses.dataclass(frozen=True)
+class JunctionBalance:
+    """The massless junctions at body displacement x (elementwise for arrays of x).
+
+    Junction k (k = 1..N-1) sits between springs k and k+1, at y_k = z_1 + ... + z_k from its rest
+    position, where every spring carries the chain force F.
+
+    Attributes
+    ----------
+    force : float or ndarray
+        F.
+    elongations : tuple
+        z_i, i = 1..N.
+    positions : tuple
+        y_k.
+    sensitivities : tuple
+        s_k = dy_k/dx = G_k / (G_k + H_k), with the compliances g_i = 1/(c_i f_i'(z_i)) summed on
+        either side of the junction, G_k = g_1 + ... + g_k and H_k = g_(k+1) + ... + g_N.
+    curvatures : tuple
+        ds_k/dx = (G_k' H_k - G_k H_k') / (G_k + H_k)^2 (' = d/dx).
     """
 
-    params: OscillatorParams
+    force: object
+    elongations: tuple
+    positions: tuple
+    sensitivities: tuple
+    curvatures: tuple
+
+
+def junction_balance(chain: SeriesChain, x) -> JunctionBalance:
+    """Where the massless junctions of ``chain`` sit at body displacement x, and how they move with it.
+
+    For two springs every number equals `SeriesChain.junction_balance` bit for bit (the same
+    operations in the same order).
+    """
+    force, z = chain.split(x)
+    r = chain.junction_sensitivities(z)
+    parts = list(zip(chain.stiffnesses, chain.springs, z, r))
+    g = [1.0 / (c * s.slope(zi)) for c, s, zi, _ in parts]
+    dg = [-s.curvature(zi) * ri / (c * s.slope(zi) ** 2) for c, s, zi, ri in parts]
+    positions, sensitivities, curvatures = [], [], []
+    for k in range(1, len(z)):
+        wall_side, body_side = _total(g[:k]), _total(g[k:])
+        wall_rate, body_rate = _total(dg[:k]), _total(dg[k:])
+        positions.append(_total(z[:k]))
+        sensitivities.append(wall_side / (wall_side + body_side))
+        curvatures.append((wall_rate * body_side - wall_side * body_rate) / (wall_side + body_side) ** 2)
+    return JunctionBalance(force, tuple(z), tuple(positions), tuple(sensitivities), tuple(curvatures))
+
+
+def junction_stiffnesses(chain: SeriesChain, elongations) -> tuple:
+    """kappa_i = c_i f_i'(z_i): spring i's stiffness at its elongation (units of k_e)."""
+    return tuple(c * s.slope(z) for c, s, z in zip(chain.stiffnesses, chain.springs, elongations))
+
+
+def junction_frequency(chain: SeriesChain, elongations, *, mu: float) -> float:
+    """omega_j / omega of the fastest junction mode, junctions of mass mu (body masses) held at
+    these elongations, the body fixed: sqrt(largest eigenvalue of K / mu).
+
+    K is the junctions' stiffness matrix, tridiagonal: K_kk = kappa_k + kappa_(k+1), K_k,k+1 =
+    -kappa_(k+1) (`junction_stiffnesses`). One junction (N = 2): omega_j^2 = (kappa_1 + kappa_2)/mu,
+    the entry itself, as `SeriesChain.junction_frequency` computes it.
+    """
+    kappa = junction_stiffnesses(chain, elongations)
+    if len(kappa) < 2:
+        raise ValueError(f"a chain of {len(kappa)} spring has no junction")
+    if len(kappa) == 2:
+        largest = kappa[0] + kappa[1]
+    else:
+        from scipy.linalg import eigvalsh_tridiagonal
+
+        diagonal = np.add(kappa[:-1], kappa[1:])
+        largest = float(eigvalsh_tridiagonal(diagonal, -np.asarray(kappa[1:-1]))[-1])
+    return math.sqrt(largest / mu)
+
+
+def _solve_tridiagonal(diagonal: list, off: list, rhs: list) -> list:
+    """x with T x = rhs, T symmetric tridiagonal (``off`` its sub/super-diagonal); elementwise over
+    arrays. Thomas' elimination: stable without pivoting for the junctions' K (diagonally dominant)."""
+    n = len(diagonal)
+    pivots, solution = [diagonal[0]], [rhs[0]]
+    for k in range(1, n):
+        factor = off[k - 1] / pivots[k - 1]
+        pivots.append(diagonal[k] - factor * off[k - 1])
+        solution.append(rhs[k] - factor * solution[k - 1])
+    solution[-1] = solution[-1] / pivots[-1]
+    for k in range(n - 2, -1, -1):
+        solution[k] = (solution[k] - off[k] * solution[k + 1]) / pivots[k]
+    return solution
+
+
+@dataclasses.dataclass(frozen=True)
+class OscillatorManifold:
+    """The slow manifold of junctions of mass mu each: force balance plus its first-order shift.
+
+    To first order in mu each junction k sits off the balance by delta_k, the offsets whose force
+    imbalance gives the junctions the accelerations a_k = d^2 y_k/dtau^2 the slow motion demands:
+    mu a = -K delta with K the junctions' stiffness matrix (`junction_frequency`), x held fixed.
+
+    Attributes
+    ----------
+    chain : SeriesChain
+    mu : float
+        Junction mass over body mass.
+    lam : float or None
+        k2/k1 when the chain is the paper's two springs given by it: the shift then keeps the
+        paper parametrisation's form, -mu lam a_1 / ((1 + lam)(f_1' + lam f_2')), so that those
+        runs stay bit for bit what they were. The same number as the general solve to round-off.
+    """
+
+    chain: SeriesChain
     mu: float
+    lam: float | None = None
 
-    @functools.cached_property
-    def chain(self) -> SeriesChain:
-        return self.params.chain
+    def __post_init__(self) -> None:
+        if self.lam is not None and len(self.chain.springs) != 2:
+            raise ValueError(f"lam describes two springs, got a chain of {len(self.chain.springs)}")
 
-    def balance(self, x: float) -> tuple[float, float, float]:
-        """(z1, r1, dr1/dx) on the massless manifold at x."""
-        return self.chain.junction_balance(x)
+    def balance(self, x) -> JunctionBalance:
+        """The massless manifold at x (`junction_balance`)."""
+        return junction_balance(self.chain, x)
 
-    def acceleration(self, x: float) -> float:
-        """x'' = -(1 + lam) f2(z2) = -F on the manifold."""
+    def acceleration(self, x):
+        """x'' = -F on the manifold."""
         return -self.chain.force_at(x)
 
-    def shift(self, x: float, v: float) -> float:
-        """delta: the z1 offset (x fixed) whose force imbalance gives the junction a1 = d2 z1/dtau2."""
-        lam = self.params.lam
-        z1, r1, dr1 = self.balance(x)
-        z2 = x - z1
-        a1 = r1 * self.acceleration(x) + dr1 * v * v
-        spring1, spring2 = self.chain.springs
-        stiffness = spring1.slope(z1) + lam * spring2.slope(z2)
-        return -self.mu * lam * a1 / ((1.0 + lam) * stiffness)
+    def shift(self, x, v) -> tuple:
+        """delta_k: the junction offsets (x fixed) whose force imbalance gives the junctions a_k."""
+        balance = self.balance(x)
+        accelerations = [
+            s * -balance.force + ds * v * v for s, ds in zip(balance.sensitivities, balance.curvatures)
+        ]
+        if not accelerations:
+            return ()
+        if self.lam is not None:
+            lam = self.lam
+            z1 = balance.positions[0]
+            spring1, spring2 = self.chain.springs
+            stiffness = spring1.slope(z1) + lam * spring2.slope(x - z1)
+            return (-self.mu * lam * accelerations[0] / ((1.0 + lam) * stiffness),)
+        kappa = junction_stiffnesses(self.chain, balance.elongations)
+        diagonal = [kappa[k] + kappa[k + 1] for k in range(len(kappa) - 1)]
+        off = [-kappa[k + 1] for k in range(len(kappa) - 2)]
+        return tuple(_solve_tridiagonal(diagonal, off, [-self.mu * a for a in accelerations]))
 
-    def z1(self, x: float, v: float) -> float:
-        """z1 on the slow manifold to first order in mu."""
-        return self.balance(x)[0] + self.shift(x, v)
+    def junctions(self, x, v) -> tuple:
+        """y_k on the slow manifold to first order in mu."""
+        return tuple(y + d for y, d in zip(self.balance(x).positions, self.shift(x, v)))
 
-    def start(self, x0: float, v0: float, correct: bool) -> tuple[float, float]:
-        """(z1, z1') of the junction at tau = 0."""
-        z1, r1, _ = self.balance(x0)
-        rate = r1 * v0
+    def start(self, x0: float, v0: float, correct: bool) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(y, y'): the junctions' positions and velocities at tau = 0 (first order when ``correct``)."""
+        balance = self.balance(x0)
+        positions = list(balance.positions)
+        rates = [s * v0 for s in balance.sensitivities]
         if correct:
             # d(delta)/dtau along the massless flow (x' = v, v' = x''); delta is O(mu), so a
             # central difference with this step is accurate to O(mu eps^2).
             eps = 1e-5
             a0 = self.acceleration(x0)
-            rate += (self.shift(x0 + eps * v0, v0 + eps * a0) - self.shift(x0 - eps * v0, v0 - eps * a0)) / (2 * eps)
-            z1 += self.shift(x0, v0)
-        return z1, rate
+            ahead = self.shift(x0 + eps * v0, v0 + eps * a0)
+            behind = self.shift(x0 - eps * v0, v0 - eps * a0)
+            rates = [rate + (p - m) / (2 * eps) for rate, p, m in zip(rates, ahead, behind)]
+            positions = [y + d for y, d in zip(positions, self.shift(x0, v0))]
+        return tuple(positions), tuple(rates)

@@ -160,7 +160,7 @@ class PendulumManifold:
         accel = self.flow(u, v, phi, omega)[1]
         a1 = r1 * accel + dr1 * v * v
         stiffness = c1 * spring1.slope(total1) + c2 * spring2.slope(total2)
-        return self.mu * (w2 * math.cos(phi) + junction_radius * omega * omega - a1) / stiffness
+        return self.mu * (w2 * _cos(phi) + junction_radius * omega * omega - a1) / stiffness
 
     def z1(self, u: float, v: float, phi: float, omega: float) -> float:
         """z1 on the slow manifold to first order in mu."""
