@@ -78,6 +78,16 @@ def _add_set(parser: argparse.ArgumentParser, help_: str) -> None:
 
 def _oscillator_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", choices=sorted(OSCILLATOR.schema.presets), help="paper case (default fig2b)")
+    parser.add_argument(
+        "--spring",
+        dest="springs",
+        action="append",
+        default=[],
+        metavar="LAW:k=K,KEY=VALUE",
+        help="a spring of the chain, wall side first (repeat for each): linear:k=8, cubic:k=1,Lambda=0.8, "
+        "polynomial:k=1,a2=0.3,a3=1, expression:k=1,f=z+0.5*z**3, user:k=1,force=MOD:FN,slope=MOD:FN; "
+        "k [N/m] and L0 [m] (default 1/N); replaces the preset's springs",
+    )
     _add_set(
         parser,
         "lam, alpha1, alpha2, l1_fraction, b0, psi0, z0, v0; or physical m, k1, k2, Lambda1, "
@@ -355,7 +365,6 @@ def _baseline(args: argparse.Namespace) -> int:
     from harness.regression.baseline import baseline_of, baseline_path, write_baseline
     from harness.regression.check import run_all
     from harness.runs.scenario import resolve_scenarios
-    from harness.systems.registry import SYSTEMS
 
     scenarios = resolve_scenarios(args.scenarios)
     _check_output_directory(args.out)
@@ -368,7 +377,7 @@ def _baseline(args: argparse.Namespace) -> int:
         return EXIT_FAILED_TO_RUN
     args.out.mkdir(parents=True, exist_ok=True)
     for scenario, run in zip(scenarios, outcomes):
-        path = write_baseline(baseline_path(args.out, scenario), baseline_of(run, scenario, SYSTEMS[scenario.system].signals))
+        path = write_baseline(baseline_path(args.out, scenario), baseline_of(run, scenario, run.signals))
         print(f"baseline: {path}")
     return 0
 
@@ -437,6 +446,7 @@ def _run(args: argparse.Namespace) -> int:
         dt=args.dt,
         max_steps=args.max_steps,
         compare_with=args.compare_with,
+        springs=getattr(args, "springs", ()),
         **choices,
     )
     _check_output_directory(args.out)

@@ -38,7 +38,6 @@ def check_scenario(target: str | Path, baselines: Path, *, regen: bool, override
     from harness.regression.baseline import baseline_of, baseline_path, write_baseline
     from harness.regression.check import check_scenarios, exit_status, load_baselines, report_lines, run_all
     from harness.runs.scenario import resolve_scenarios
-    from harness.systems.registry import SYSTEMS
 
     try:
         scenarios = resolve_scenarios([str(target)])
@@ -49,7 +48,7 @@ def check_scenario(target: str | Path, baselines: Path, *, regen: bool, override
             for scenario, run in zip(scenarios, run_all(prepared, workers=1)):
                 if isinstance(run, BaseException):
                     raise HarnessCheckFailure(f"{scenario.source} failed to run: {run}")
-                baseline = baseline_of(run, scenario, SYSTEMS[scenario.system].signals)
+                baseline = baseline_of(run, scenario, run.signals)
                 written.append(str(write_baseline(baseline_path(baselines, scenario), baseline)))
             raise HarnessCheckFailure(f"baseline regenerated ({', '.join(written)}); run again without {REGEN_OPTION}")
         stored = load_baselines(scenarios, baselines)

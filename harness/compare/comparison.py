@@ -78,6 +78,8 @@ class Comparison:
         Every source's, the sampled data's included.
     samples : mapping of str to Trajectory
         Sampled data on its own times (not on ``grid``), by source name.
+    signals : tuple of str
+        The compared signals (the oscillator's z1 ... zN and x depend on its springs).
     """
 
     grid: np.ndarray
@@ -85,6 +87,7 @@ class Comparison:
     errors: Mapping[str, Trajectory]
     metrics: Mapping[str, SourceMetrics]
     samples: Mapping[str, Trajectory] = dataclasses.field(default_factory=dict)
+    signals: tuple[str, ...] = ()
 
 
 def compare_samples(
@@ -175,4 +178,5 @@ def compare(
         errors=errors,
         metrics=metrics,
         samples={samples.source: samples for samples in data},
+        signals=tuple(signals),
     )

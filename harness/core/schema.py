@@ -15,10 +15,11 @@ there would be no single meaning for the result.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
-from harness.core.errors import ParameterError
 from harness.core.case import Case, Scales, ScaledCase
+from harness.core.chain_spec import Spring, is_paper_chain, paper_overrides
+from harness.core.errors import ParameterError
 from harness.core.validation import require_finite
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +54,11 @@ class CaseSchema:
     dimensionless_names: tuple[str, ...]
     physical_names: tuple[str, ...]
     initial_groups: Mapping[str, InitialGroup]
+    #: (springs, body mass) -> (dimensionless params, scales) of a general chain; None where the
+    #: system takes only the paper's two cubic springs.
+    chain: Callable[[Sequence[Spring], float], tuple[object, Scales]] | None = None
+    #: The initial-state groups a general chain accepts (the others are the MSM's amplitudes).
+    chain_initial_groups: tuple[str, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -76,17 +82,36 @@ def parse_assignments(assignments: list[str], schema: CaseSchema) -> dict[str, f
     return values
 
 
-def build_case(preset: str | None, overrides: Mapping[str, float], schema: CaseSchema) -> ScaledCase:
-    """The preset's case (default ``schema.default_preset``) with ``overrides`` applied; validated."""
+def build_case(
+    preset: str | None, overrides: Mapping[str, float], schema: CaseSchema, springs: Sequence[Spring] = ()
+) -> ScaledCase:
+    """The preset's case (default ``schema.default_preset``) with ``overrides`` applied; validated.
+
+    ``springs`` (physical, wall side first) replace the preset's chain: two cubic springs as the
+    physical names k1, Lambda1, L10, k2, ... (the paper's chain), any other list as the
+    system's general chain (`CaseSchema.chain`); only the body's names (m, g) may join them.
+    """
     if preset is not None and preset not in schema.presets:
         raise ParameterError(f"--preset must be one of {', '.join(schema.presets)}, got {preset!r}")
     base = schema.presets[preset or schema.default_preset]
+    if springs:
+        chain_names = [n for n in (*schema.dimensionless_names, *schema.physical_names) if n in overrides and n not in ("m", "g")]
+        if chain_names:
+            raise ParameterError(f"--spring must not be given with --set {chain_names[0]}: both describe the springs")
+        if is_paper_chain(springs):
+            return build_case(preset, {**overrides, **paper_overrides(springs)}, schema)
+        return _chain_case(base, preset, overrides, schema, springs)
     dimensionless = [n for n in schema.dimensionless_names if n in overrides]
     physical = [n for n in schema.physical_names if n in overrides]
     if dimensionless and physical:
         raise ParameterError(
             f"--set must use dimensionless ({', '.join(dimensionless)}) or physical "
             f"({', '.join(physical)}) parameter names, not both"
+        )
+    if hasattr(base.params, "springs") and [n for n in dimensionless + physical if n != "m"]:
+        raise ParameterError(
+            f"--set {(dimensionless + physical)[0]} must not edit the chain preset {base.name!r}: give its springs "
+            "with --spring (only the body's m may be set)"
         )
     if physical:
         edited = dataclasses.replace(base.params.to_physical(), **{n: overrides[n] for n in physical})
@@ -98,6 +123,26 @@ def build_case(preset: str | None, overrides: Mapping[str, float], schema: CaseS
     # The outputs are named after the preset asked for, else after the system.
     name = preset or schema.system
     return ScaledCase(dataclasses.replace(base, params=params, initial=initial, name=name), scales)
+
+
+def _chain_case(base: Case, preset: str | None, overrides: Mapping[str, float], schema: CaseSchema, springs) -> ScaledCase:
+    descriptions = ", ".join(spring.describe() for spring in springs)
+    if schema.chain is None:
+        raise ParameterError(
+            f"springs of {schema.system} must be two cubic springs (the paper's chain; other laws and N springs "
+            f"are for the oscillator), got {descriptions}"
+        )
+    params, scales = schema.chain(springs, overrides.get("m", 1.0))
+    initial = _initial_state(schema, base.initial, overrides, scales)
+    allowed = [schema.initial_groups[key] for key in schema.chain_initial_groups]
+    if not any(isinstance(initial, group.kind) for group in allowed):
+        names = " or ".join(", ".join(group.names) for group in allowed)
+        raise ParameterError(
+            f"initial state of a chain other than the paper's must be {names} (the MSM's amplitudes need its two "
+            f"cubic springs), got {type(initial).__name__} for {descriptions}"
+        )
+    name = preset or schema.system
+    return ScaledCase(Case(params, initial, name), scales)
 
 
 def _initial_state(schema: CaseSchema, base, overrides: Mapping[str, float], scales: Scales):
@@ -119,10 +164,17 @@ def _initial_state(schema: CaseSchema, base, overrides: Mapping[str, float], sca
     return group.kind(**values)
 
 
-def preset_cases(system: str, params_type: type, initial_groups: Mapping[str, InitialGroup]) -> dict[str, Case]:
+def preset_cases(
+    system: str,
+    params_type: type,
+    initial_groups: Mapping[str, InitialGroup],
+    chain: Callable[[Sequence[Spring], float], tuple[object, Scales]] | None = None,
+) -> dict[str, Case]:
     """The presets of ``system``: the shipped scenario files (`harness.core.toml.shipped_scenarios`)
-    whose ``system`` it is, each read as its dimensionless ``[parameters]`` and one dimensionless
-    ``[initial]`` group. They are the one definition of the paper's cases."""
+    whose ``system`` it is, each read as its dimensionless ``[parameters]`` (or, for a general
+    chain, its ``[[springs]]`` and ``[body]``, by ``chain``) and one dimensionless ``[initial]``
+    group. They are the one definition of the paper's cases and of the chain presets."""
+    from harness.core.chain_spec import spring_of
     from harness.core.toml import read_toml, shipped_scenarios
 
     presets = {}
@@ -132,5 +184,13 @@ def preset_cases(system: str, params_type: type, initial_groups: Mapping[str, In
             continue
         initial = document.get("initial", {})
         group = next(g for g in initial_groups.values() if set(initial) <= set(g.names) and g.to_fields is None)
-        presets[name] = Case(params_type(**document["parameters"]), group.kind(**initial), name)
+        if "springs" in document and chain is not None:
+            springs = [
+                spring_of(table["law"], {k: v for k, v in table.items() if k != "law"}, where=f"{path.name}: springs[{i}]")
+                for i, table in enumerate(document["springs"], start=1)
+            ]
+            params, _ = chain(springs, document.get("body", {}).get("m", 1.0))
+        else:
+            params = params_type(**document["parameters"])
+        presets[name] = Case(params, group.kind(**initial), name)
     return presets

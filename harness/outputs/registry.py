@@ -87,9 +87,8 @@ def write_outputs(
     from harness.outputs.export import write_exports
     from harness.outputs.recording import write_recording
     from harness.outputs.summaries.common import markdown
-    from harness.systems.registry import SYSTEMS
 
-    signals = SYSTEMS[run.system].signals
+    signals = run.signals
     display = run.display(signals)
     summary = summarize(run, recording=str(path))
     written: list[Path] = []

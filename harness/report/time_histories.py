@@ -17,7 +17,6 @@ from harness.runs.api import case_hash, execute
 from harness.runs.base import Run
 from harness.runs.scenario import resolve_scenarios
 from harness.studies.sweep import sweep
-from harness.systems.registry import SYSTEMS
 
 #: The paper's time-history figures, by the names of their shipped scenario files.
 CASES = ("fig2a", "fig2b", "fig6")
@@ -33,7 +32,7 @@ def run_case(name: str) -> Run:
 
 
 def _draw(run: Run, context: Context, name: str) -> Figure:
-    signals = SYSTEMS[run.system].signals
+    signals = run.signals
     display = run.display(signals)
     plotted = PLOTTED[run.system]
     figure, axes = new_figure(2, len(plotted), width=6.0, height=3.0)

@@ -14,6 +14,7 @@ import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 
 from harness.core.case import Case, Scales, ScaledCase
+from harness.core.chain_spec import Spring, parse_spring
 from harness.core.errors import OptionError
 from harness.core.schema import build_case, parse_assignments
 from harness.runs.base import Prepared, Run
@@ -76,6 +77,7 @@ def prepare(
     max_steps: int = MujocoOptions.max_steps,
     compare_with: str | os.PathLike[str] | None = None,
     sources: Sequence[str] = SOURCES,
+    springs: Sequence[Spring | str] = (),
     **choices: object,
 ) -> Prepared:
     """Validate a case and its options without importing MuJoCo.
@@ -100,6 +102,10 @@ def prepare(
         The sources to run: "reference" and "mujoco" always (the reference is what every source
         is measured against; MuJoCo's steps are the comparison's full-resolution grid), "msm"
         if listed (default: all three).
+    springs : sequence of Spring or str
+        The chain, wall side first, replacing the preset's: `harness.core.chain_spec.Spring`
+        values or their ``--spring`` text ("cubic:k=1,Lambda=0.8", "linear:k=8"). Two cubic
+        springs are the paper's chain; the oscillator takes any other list.
     **choices
         The system's own options: ``msm_order`` ("second", "first") for the oscillator,
         ``variant`` ("printed", "corrected") for the pendulum.
@@ -129,7 +135,10 @@ def prepare(
         msm=_with_msm(sources),
         **{name: _choice(name, runner.choices[name], value) for name, value in choices.items()},
     )
-    prepared = runner.prepare(build_case(preset, values, schema), options)
+    if isinstance(springs, str):
+        raise OptionError(f"springs must be a list of springs, got the string {springs!r}")
+    chain = [spring if isinstance(spring, Spring) else parse_spring(spring) for spring in springs]
+    prepared = runner.prepare(build_case(preset, values, schema, chain), options)
     check_cost(prepared.t_end, prepared.timestep, mujoco)
     if compare_with is not None:
         data = load_data(compare_with, system=runner.system, scales=prepared.scaled.scales, t_end=prepared.t_end)
@@ -159,6 +168,8 @@ def _identity(scaled: ScaledCase, options: object) -> dict:
             return value.value
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
             return {"type": type(value).__name__, **{f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}}
+        if isinstance(value, (tuple, list)):
+            return [plain(item) for item in value]
         return value
 
     case = scaled.case

@@ -197,6 +197,11 @@ class Run(Generic[PreparedT, DetailsT]):
         return tuple(self.solutions) + tuple(s for s in self.comparison.samples if s not in self.solutions)
 
     @property
+    def signals(self) -> tuple[str, ...]:
+        """The compared signals of this run (`Comparison.signals`)."""
+        return self.comparison.signals
+
+    @property
     def trajectories(self) -> Mapping[str, Trajectory]:
         return self.comparison.trajectories
 

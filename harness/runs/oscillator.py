@@ -22,10 +22,27 @@ from harness.solvers.msm import oscillator as msm
 from harness.solvers.mujoco.options import Timestep, choose_timestep
 from harness.solvers.reference.oscillator import ReferenceSolution, solve_reference
 from harness.systems.oscillator import exact
+from harness.solvers.lindstedt import LindstedtSolution
+from harness.systems.derivation import derive
+from harness.systems.oscillator.chain import ChainParams
 from harness.systems.oscillator.params import AmplitudePhase, OscillatorParams, PositionVelocity
 from harness.systems.registry import OSCILLATOR
 
 SIGNALS = OSCILLATOR.signals
+
+
+def signals_of(chain: SeriesChain) -> tuple[str, ...]:
+    """The compared signals of a chain: each spring's elongation z1 ... zN, and x
+    (`SIGNALS` for the paper's two springs)."""
+    return (*(f"z{i}" for i in range(1, len(chain.springs) + 1)), "x")
+
+#: Why a chain other than the paper's has no MSM source, and what stands in.
+CHAIN_MSM_REASON = (
+    "the MSM (29)-(33) is for the paper's two cubic springs; the Lindstedt-Poincare solution derived for "
+    "these springs is the formula source ('derived')"
+)
+#: The order of the derived source: the frequency to A^2, the waveforms to A^3, as the MSM's second order.
+DERIVED_ORDER = 2
 
 #: What we call a poor MSM, judged on measurement, not on the size of its small parameter:
 #: a period error over 1 % (a phase drift of 0.06 rad per period) or a waveform-only error over
@@ -54,7 +71,7 @@ class PreparedOscillator:
     """A validated case: initial state in both forms, the exact motion and the timestep, and the
     data file to compare with, if any (`harness.runs.data`)."""
 
-    scaled: ScaledCase[OscillatorParams, AmplitudePhase | PositionVelocity]
+    scaled: ScaledCase[OscillatorParams | ChainParams, AmplitudePhase | PositionVelocity]
     options: OscillatorOptions
     chain: SeriesChain
     state: PositionVelocity
@@ -105,7 +122,11 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
     params = scaled.case.params
     chain = params.chain
     initial = scaled.case.initial
-    if isinstance(initial, AmplitudePhase):
+    if isinstance(params, ChainParams):
+        # The schema gives a general chain a body state only.
+        state = initial
+        inversion = msm.Inversion(None, CHAIN_MSM_REASON)
+    elif isinstance(initial, AmplitudePhase):
         fold = msm.fold_amplitude(params, initial)
         if fold is not None:
             raise ParameterError(
@@ -130,6 +151,21 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
         exact_period=exact.period(chain, turning),
         timestep=timestep,
     )
+
+
+def derived_source(prepared: PreparedOscillator) -> tuple[LindstedtSolution | None, str]:
+    """The Lindstedt-Poincare solution of a general chain (`harness.systems.derivation`, order
+    `DERIVED_ORDER`) from the run's start, or None and why (a user law has no symbolic form; the
+    truncated initial map may fold)."""
+    springs = prepared.scaled.case.params.springs
+    expressions = [spring.expression() for spring in springs]
+    if None in expressions:
+        return None, "a user law given by import path has no symbolic form to derive from"
+    derivation = derive(expressions, [spring.k for spring in springs], order=DERIVED_ORDER)
+    try:
+        return LindstedtSolution.of(derivation, prepared.state, t_end=prepared.t_end), "derived"
+    except ParameterError as error:
+        return None, str(error)
 
 
 def _flags(prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform_errors) -> tuple[Flag, ...]:
@@ -180,6 +216,9 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
     )
     sources: list[Solution] = [mujoco_solution]
     msm_solution = waveform = None
+    if isinstance(params, ChainParams) and options.msm:
+        derived, _ = derived_source(prepared)
+        sources = [derived, mujoco_solution] if derived is not None else sources
     if prepared.inversion.applicable and options.msm:
         msm_solution = msm.MsmSolution.of(
             params, prepared.inversion.amplitude, t_end=prepared.t_end, order=options.msm_order
@@ -192,13 +231,13 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         sources,
         grid=grid,
         first_period=prepared.exact_period,
-        signals=SIGNALS,
+        signals=signals_of(prepared.chain),
         energy=functools.partial(OSCILLATOR.massless_energy, params),
         data=(prepared.data.samples,) if prepared.data else (),
     )
     waveform_errors = None
     if waveform is not None:
-        waveform_errors = max_abs_difference(waveform.evaluate(grid), comparison.trajectories["reference"], SIGNALS)
+        waveform_errors = max_abs_difference(waveform.evaluate(grid), comparison.trajectories["reference"], comparison.signals)
     time_scale = exact.junction_inertia_time_scale(prepared.chain, prepared.turning, mu=options.mujoco.mu)
     details = OscillatorDetails(
         waveform_errors=waveform_errors,

@@ -11,10 +11,10 @@ A scenario (``format_version = 1``)::
     lam = 0.1                        # alpha2, l1_fraction; w) or physical (m, k1, ..., g), not both
 
     [[springs]]                      # or the physical form: the springs as a list, wall (pivot)
-    law = "cubic"                    # side first, each with its law and coefficients; F = k (Z +
-    k = 11.0                         # Lambda Z^3). Two cubic springs for now; N springs with
-    Lambda = 1.9                     # other laws come later and keep this shape.
-    L0 = 0.5
+    law = "cubic"                    # side first, each with its law, k [N/m], its keys and L0 [m]
+    k = 11.0                         # (default 1/N): harness.core.chain_spec. Two cubic springs are
+    Lambda = 1.9                     # the paper's chain; the oscillator takes any list (linear,
+    L0 = 0.5                         # cubic, polynomial a2.., expression f, user force/slope)
     [[springs]]
     law = "cubic"
     k = 1.1
@@ -59,6 +59,7 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
+from harness.core.chain_spec import LAWS, TEXT_KEYS, Spring, spring_of
 from harness.core.errors import HarnessInputError, ScenarioError
 from harness.core.toml import read_toml, shipped_scenarios
 from harness.runs.base import Prepared
@@ -67,9 +68,6 @@ from harness.runs.registry import RUNNERS
 FORMAT_VERSION = 1
 #: An output name: a plain file name, never a path.
 OUTPUT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
-#: Keys of a spring in ``[[springs]]`` and the physical --set names they become, per position.
-SPRING_KEYS = ("law", "k", "Lambda", "L0")
-SPRING_LAWS = ("cubic",)
 #: ``[run]`` keys shared by every system, with their types; each system adds its choices.
 RUN_KEYS: Mapping[str, tuple[type, ...]] = {
     "periods": (int, float),
@@ -132,6 +130,8 @@ class Scenario:
         The case it edits (None: the system's default preset).
     overrides : mapping of str to float
         Parameter and initial-state values, by their --set names.
+    springs : tuple of Spring
+        The ``[[springs]]`` list, physical (empty: the preset's or ``[parameters]``' chain).
     options : mapping
         Keyword arguments of `harness.runs.api.prepare` (periods, mu, integrator, dt, max_steps,
         and the system's choice).
@@ -145,6 +145,7 @@ class Scenario:
     name: str
     preset: str | None
     overrides: Mapping[str, float]
+    springs: tuple[Spring, ...]
     options: Mapping[str, object]
     tolerances: Tolerances
     hash: str
@@ -158,7 +159,7 @@ class Scenario:
 
         overrides = {**self.overrides, **(extra or {})}
         try:
-            prepared = prepare(self.preset or self.system, overrides=overrides, **self.options)
+            prepared = prepare(self.preset or self.system, overrides=overrides, springs=self.springs, **self.options)
         except ScenarioError:
             raise
         except HarnessInputError as error:
@@ -203,27 +204,27 @@ def _number(source: str, path: str, value: object) -> float:
     return float(value)
 
 
-def _springs(source: str, document: Mapping) -> dict[str, float]:
+def _springs(source: str, document: Mapping) -> tuple[Spring, ...]:
     springs = document.get("springs", [])
     if not isinstance(springs, list) or not all(isinstance(s, dict) for s in springs):
         raise _fail(source, "springs", "must be an array of tables ([[springs]])")
-    if not springs:
-        return {}
-    if len(springs) != 2:
-        raise _fail(source, "springs", f"must list 2 springs (the paper's chain; N springs come later), got {len(springs)}")
-    values = {}
+    parsed = []
     for index, spring in enumerate(springs, start=1):
         where = f"springs[{index}]"
-        _check_keys(source, where, spring, SPRING_KEYS)
-        missing = [key for key in SPRING_KEYS if key not in spring]
-        if missing:
-            raise _fail(source, f"{where}.{missing[0]}", "is missing")
-        if spring["law"] not in SPRING_LAWS:
-            raise _fail(source, f"{where}.law", f"must be one of {', '.join(SPRING_LAWS)}, got {spring['law']!r}")
-        values[f"k{index}"] = _number(source, f"{where}.k", spring["k"])
-        values[f"Lambda{index}"] = _number(source, f"{where}.Lambda", spring["Lambda"])
-        values[f"L{index}0"] = _number(source, f"{where}.L0", spring["L0"])
-    return values
+        law = spring.get("law")
+        if law not in LAWS:
+            raise _fail(source, f"{where}.law", f"must be one of {', '.join(LAWS)}, got {law!r}")
+        _check_keys(source, where, spring, ("law", "k", "L0", *LAWS[law]))
+        fields = {
+            key: value if key in TEXT_KEYS else _number(source, f"{where}.{key}", value)
+            for key, value in spring.items()
+            if key != "law"
+        }
+        try:
+            parsed.append(spring_of(law, fields, where=where))
+        except HarnessInputError as error:
+            raise ScenarioError(f"{source}: {where}: {error}") from None
+    return tuple(parsed)
 
 
 def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scenario:
@@ -259,7 +260,6 @@ def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scen
     if body and not springs:
         raise _fail(source, "body", "goes with [[springs]], the physical form")
     overrides = {f"parameters.{k}": v for k, v in parameters.items()}
-    overrides.update({f"springs.{k}": v for k, v in springs.items()})
     overrides.update({f"body.{k}": v for k, v in body.items()})
     overrides.update({f"initial.{k}": v for k, v in initial.items()})
     values = {path.split(".", 1)[1]: _number(source, path, value) for path, value in overrides.items()}
@@ -289,8 +289,11 @@ def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scen
         tolerances[key] = number
 
     canonical = {"system": system, "preset": preset, "values": values, "run": options}
+    if springs:
+        # Only a scenario that lists springs hashes them: the others keep their hashes.
+        canonical["springs"] = [dataclasses.asdict(spring) for spring in springs]
     digest = hashlib.sha256(json.dumps(canonical, sort_keys=True).encode()).hexdigest()
-    return Scenario(source, system, name, preset, values, options, Tolerances(**tolerances), digest)
+    return Scenario(source, system, name, preset, values, springs, options, Tolerances(**tolerances), digest)
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -25,7 +25,7 @@ from harness.outputs.summaries.common import (
     single_source_row,
     summary_sources,
 )
-from harness.runs.oscillator import SIGNALS, OscillatorRun
+from harness.runs.oscillator import OscillatorRun
 
 OSCILLATOR_UNITS = {
     "time": "tau = omega t, omega = sqrt(k_e/m), k_e = k1 k2/(k1 + k2)",
@@ -41,10 +41,10 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
     params = prepared.scaled.case.params
     amplitude = prepared.inversion.amplitude
     sources = summary_sources(run)
-    errors, first_period_errors = error_blocks(run.comparison, SIGNALS, sources)
+    errors, first_period_errors = error_blocks(run.comparison, run.signals, sources)
     scales = prepared.scaled.scales
-    amplitudes = reference_amplitudes(run.comparison, SIGNALS)
-    waveform_errors = {"msm": per_signal(run.details.waveform_errors, SIGNALS)}
+    amplitudes = reference_amplitudes(run.comparison, run.signals)
+    waveform_errors = {"msm": per_signal(run.details.waveform_errors, run.signals)}
     data = {
         "system": "oscillator",
         "name": prepared.scaled.case.name,
@@ -90,7 +90,7 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         "junction_residual": run.details.junction_residual,
         "msm_applicable": prepared.inversion.applicable,
         "msm_reason": prepared.inversion.reason,
-        **data_fields(run, SIGNALS, "L"),
+        **data_fields(run, run.signals, "L"),
         **run_fields(
             run,
             recording=recording,
@@ -111,7 +111,7 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
             sources,
         ),
         *per_source_rows(data, (("amplitude max|x|", "amplitude"), ("energy drift", "energy_drift")), sources),
-        *error_rows(data, SIGNALS, sources),
+        *error_rows(data, run.signals, sources),
         single_source_row(
             "max |x - ref| waveform only",
             sources,
@@ -138,8 +138,12 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         msm_measured=msm_measured,
         mujoco_notes=dominance_note(errors["mujoco"]["x"], number(data["mujoco_predicted_x_error"])),
     )
+    springs = (
+        params.describe() if hasattr(params, "springs")
+        else f"lam = {params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g}"
+    )
     title = (
-        f"{data['name']}: lam = {params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g}; "
+        f"{data['name']}: {springs}; "
         f"z0 = {prepared.state.z0:.6g}, v0 = {prepared.state.v0:.6g}; {prepared.options.periods:g} periods "
         "(time tau, lengths L)"
     )

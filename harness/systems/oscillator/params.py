@@ -20,6 +20,7 @@ from harness.core.errors import ParameterError
 from harness.core.schema import CaseSchema, InitialGroup, preset_cases
 from harness.core.springs import series_stiffness, spring_constants
 from harness.core.validation import require_finite_fields, require_open_unit
+from harness.systems.oscillator.chain import ChainParams, PhysicalChain
 from harness.systems.two_springs import PhysicalTwoCubicSprings, TwoCubicSprings
 
 
@@ -121,8 +122,14 @@ INITIAL_GROUPS = {
     ),
 }
 
-#: Fig. 2(a) and 2(b): ``harness/scenarios/fig2a.toml`` and ``fig2b.toml`` (caption values).
-PRESETS: dict[str, Case] = preset_cases("oscillator", OscillatorParams, INITIAL_GROUPS)
+def chain_case(springs, m: float) -> tuple[ChainParams, Scales]:
+    """The dimensionless chain and its scales of physical ``springs`` holding a body of mass m."""
+    physical = PhysicalChain(m=m, springs=tuple(springs))
+    return physical.to_dimensionless(), physical.scales
+
+
+#: Fig. 2(a) and 2(b) (caption values) and the chain presets: ``harness/scenarios/*.toml``.
+PRESETS: dict[str, Case] = preset_cases("oscillator", OscillatorParams, INITIAL_GROUPS, chain_case)
 
 #: What ``--set`` and scenario files may say about an oscillator case.
 SCHEMA = CaseSchema(
@@ -133,4 +140,6 @@ SCHEMA = CaseSchema(
     dimensionless_names=("lam", "alpha1", "alpha2", "l1_fraction"),
     physical_names=("m", "k1", "k2", "Lambda1", "Lambda2", "L10", "L20"),
     initial_groups=INITIAL_GROUPS,
+    chain=chain_case,
+    chain_initial_groups=("state", "physical state"),
 )
