@@ -39,7 +39,7 @@ def quick_report(tmp_path_factory):
 #: The report's sections (issue 10, "Sections of the report", 1 to 7).
 SECTION_KEYS = {
     "time_histories", "fig3", "fig4", "fig7_8", "msm_validity_oscillator", "msm_validity_pendulum",
-    "tiny_mass", "tiny_mass_variants", "errata",
+    "tiny_mass", "tiny_mass_variants", "chains", "errata",
 }
 
 

@@ -67,12 +67,22 @@ def _alive(pid: int) -> bool:
     return fields is not None and fields[0] != "Z"
 
 
+def _multiprocessing_helper(pid: int) -> bool:
+    """The forkserver and resource tracker that an earlier test's process pool leaves for the
+    life of this process (multiprocessing keeps them): not a viewer's child."""
+    try:
+        command = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return False
+    return b"multiprocessing" in command
+
+
 def _children(pid: int) -> list[int]:
     out = []
     for entry in Path("/proc").iterdir():
         if entry.name.isdigit():
             fields = _stat(int(entry.name))
-            if fields is not None and int(fields[1]) == pid:
+            if fields is not None and int(fields[1]) == pid and not _multiprocessing_helper(int(entry.name)):
                 out.append(int(entry.name))
     return out
 

@@ -134,9 +134,13 @@ class Spring:
         powers = [int(key[1:]) for key, value in self.values if value != 0.0]
         return max(powers, default=1)
 
-    def describe(self) -> str:
-        values = ", ".join(f"{key}={value if isinstance(value, str) else format(value, 'g')}" for key, value in self.values)
-        return f"{self.law}(k={self.k:g}{', ' + values if values else ''})"
+    def describe(self, *, dimensionless: bool = False) -> str:
+        """``cubic(k=1, Lambda=0.8)``; dimensionless: ``cubic(c=1.125, alpha=0.8)``."""
+        names = {"k": "c", "Lambda": "alpha"} if dimensionless else {}
+        values = ", ".join(
+            f"{names.get(key, key)}={value if isinstance(value, str) else format(value, 'g')}" for key, value in self.values
+        )
+        return f"{self.law}({names.get('k', 'k')}={self.k:g}{', ' + values if values else ''})"
 
 
 def parse_spring(text: str) -> Spring:

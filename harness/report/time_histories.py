@@ -9,6 +9,8 @@ lost between plotted points).
 
 from __future__ import annotations
 
+import dataclasses
+
 from harness.outputs.registry import write_outputs
 from harness.outputs.summaries.common import markdown
 from harness.report.figures import new_figure, save_figure
@@ -22,7 +24,7 @@ from harness.studies.sweep import sweep
 CASES = ("fig2a", "fig2b", "fig6")
 #: What each system's figure draws: the body's displacement; the pendulum's stretch and angle.
 PLOTTED = {"oscillator": ("x",), "pendulum": ("z1", "phi")}
-COLOURS = {"reference": "black", "msm": "tab:orange", "mujoco": "tab:blue"}
+COLOURS = {"reference": "black", "msm": "tab:orange", "derived": "tab:green", "mujoco": "tab:blue"}
 
 
 def run_case(name: str) -> Run:
@@ -39,7 +41,7 @@ def _draw(run: Run, context: Context, name: str) -> Figure:
     for row, signal in enumerate(plotted):
         values, errors = axes[row]
         for source, trajectory in display.trajectories.items():
-            style = "--" if source == "msm" else "-"
+            style = "--" if source in ("msm", "derived") else "-"
             values.plot(trajectory.t, trajectory[signal], style, color=COLOURS.get(source), lw=1.0, label=source)
         for source, log_error in display.log_errors.items():
             errors.plot(log_error.t, 10.0 ** log_error[signal], color=COLOURS.get(source), lw=1.0, label=source)
@@ -55,27 +57,44 @@ def _demoted(text: str) -> str:
     return "\n".join(f"##{line}" if line.startswith("#") else line for line in text.splitlines())
 
 
-def build_time_histories(context: Context) -> Section:
-    """Run Figs. 2(a), 2(b) and 6 and write their recordings, figures and error tables."""
-    runs = sweep(run_case, CASES, executor=context.executor, label="time histories")
+@dataclasses.dataclass(frozen=True)
+class Histories:
+    """Shipped scenarios run, drawn and recorded: their runs and what a section shows of them."""
+
+    runs: dict[str, Run]
+    parts: list[str]
+    figures: tuple[Figure, ...]
+    recordings: tuple[str, ...]
+    numbers: dict
+
+
+def histories(context: Context, cases: tuple[str, ...], label: str) -> Histories:
+    """Run the shipped scenarios ``cases`` (on the executor) and write each one's recording and figure."""
+    runs = sweep(run_case, cases, executor=context.executor, label=label)
     parts, figures, recordings, numbers = [], [], [], {}
-    for name, run in zip(CASES, runs):
+    for name, run in zip(cases, runs):
         recording = f"{name}.rrd"
         summary = write_outputs(run, context.out / recording, title=name, case_hash=case_hash(run.prepared))
         figures.append(_draw(run, context, name))
         recordings.append(recording)
         numbers[name] = summary.data
         parts.append(_demoted(markdown(summary)).replace(str(context.out / recording), recording))
+    return Histories(dict(zip(cases, runs)), parts, tuple(figures), tuple(recordings), numbers)
+
+
+def build_time_histories(context: Context) -> Section:
+    """Run Figs. 2(a), 2(b) and 6 and write their recordings, figures and error tables."""
+    shown = histories(context, CASES, "time histories")
     body = (
         "Each case is its shipped scenario file run as `harness run NAME` runs it; the tables are the runs' own "
         "summaries (errors are max |source - reference| over the run, with the percentage of the reference's "
-        "amplitude).\n\n" + "\n\n".join(parts)
+        "amplitude).\n\n" + "\n\n".join(shown.parts)
     )
     return Section(
         key="time_histories",
         title="Figs. 2(a), 2(b) and 6: time histories",
         body=body,
-        figures=tuple(figures),
-        numbers=numbers,
-        recordings=tuple(recordings),
+        figures=shown.figures,
+        numbers=shown.numbers,
+        recordings=shown.recordings,
     )

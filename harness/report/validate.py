@@ -37,6 +37,7 @@ SECTIONS: tuple[tuple[str, str], ...] = (
     ("pendulum_msm", "build_pendulum_validity"),
     ("tiny_mass", "build_tiny_mass"),
     ("tiny_mass_variants", "build_tiny_mass_variants"),
+    ("chains", "build_chains"),
     ("errata", "build_errata"),
 )
 

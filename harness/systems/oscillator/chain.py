@@ -59,7 +59,7 @@ class ChainParams:
         return PhysicalChain(m=scales.mass, springs=springs)
 
     def describe(self) -> str:
-        return " + ".join(spring.describe() for spring in self.springs)
+        return " + ".join(spring.describe(dimensionless=True) for spring in self.springs)
 
 
 @dataclasses.dataclass(frozen=True)
