@@ -205,11 +205,14 @@ def snapshot(
     *,
     size: Sequence[int] = DEFAULT_SIZE,
     timeout: float = DEFAULT_TIMEOUT,
+    every_source: bool = True,
 ) -> Path:
     """Save a screenshot of ``recording`` in the web viewer to ``png_path``; return the path.
 
-    The screenshot is taken once every source's line is drawn in every signal panel, the 3D
-    view is not empty and two successive frames agree (see `capture`).
+    The screenshot is taken once every source's line is drawn in every signal panel (with
+    ``every_source=False``: some source's line, for recordings whose sources lie on top of one
+    another, as corrected sources do), the 3D view is not empty and two successive frames agree
+    (see `capture`).
 
     Raises
     ------
@@ -221,7 +224,7 @@ def snapshot(
         The viewer crashed or raised an uncaught page error, or within ``timeout`` seconds no
         frame was both fully drawn and still; the message names what was missing.
     """
-    return capture(recording, png_path, size=size, timeout=timeout).path
+    return capture(recording, png_path, size=size, timeout=timeout, every_source=every_source).path
 
 
 def capture(
@@ -231,6 +234,7 @@ def capture(
     size: Sequence[int] = DEFAULT_SIZE,
     timeout: float = DEFAULT_TIMEOUT,
     require_drawn: bool = True,
+    every_source: bool = True,
 ) -> Capture:
     """`snapshot`, returning also the viewer's state, the failed requests and the last check.
 
@@ -275,7 +279,7 @@ def capture(
                 page.evaluate(_PANELS_SCRIPT)
                 png, frames, changed, check = _wait_until_drawn_and_still(
                     page, page_errors, deadline, timeout, start, png_path,
-                    signals=signals if require_drawn else None, colours=colours,
+                    signals=signals if require_drawn else None, colours=colours, every_source=every_source,
                 )
                 state = bytes(page.evaluate("Array.from(window._handle.viewer_state())"))
                 _raise_if_broken(page, page_errors)
@@ -314,7 +318,7 @@ def _decode_png(data: bytes) -> np.ndarray:
 
 
 def _wait_until_drawn_and_still(
-    page, page_errors, deadline, timeout, start, png_path, *, signals, colours
+    page, page_errors, deadline, timeout, start, png_path, *, signals, colours, every_source=True
 ) -> tuple[bytes, int, int | None, PlaybackCheck | None]:
     """Screenshots every `FRAME_INTERVAL` s until one passes the checks (``signals`` None: no
     checks) and agrees with the one before it; return its PNG, the frame count, the pixels that
@@ -332,7 +336,11 @@ def _wait_until_drawn_and_still(
             raise SnapshotError(f"after {time.monotonic() - start:.0f} s: no screenshot ({detail})") from error
         frames += 1
         image = _decode_png(png)
-        check = check_playback(image, colours=colours, signals=signals) if signals is not None else None
+        check = (
+            check_playback(image, colours=colours, signals=signals, every_source=every_source)
+            if signals is not None
+            else None
+        )
         changed = None if previous is None else changed_pixels(previous, image)
         drawn = check is None or check.ok
         still = changed is not None and changed <= MAX_CHANGED_PIXELS
@@ -574,6 +582,7 @@ def check_playback(
     signals: Sequence[str] = ("z1", "z2", "x"),
     min_pixels: int = MIN_PIXELS,
     min_columns: int = MIN_COLUMNS,
+    every_source: bool = True,
 ) -> PlaybackCheck:
     """Check a `snapshot` of a harness recording from its pixels.
 
@@ -590,6 +599,9 @@ def check_playback(
         recording: ``source_colours(recording_layout(path)[1])``).
     signals : sequence of str
         The signal panels, top to bottom (for a given recording: ``recording_layout(path)[0]``).
+    every_source : bool
+        Require every source's line in every panel; False: at least one source's (lines that
+        coincide hide each other).
     """
     if not isinstance(image, np.ndarray):
         image = read_png(image)
@@ -605,8 +617,9 @@ def check_playback(
     for signal in signals:
         region = boxes[signal].right(LINE_REGION).crop(image)
         counts[signal] = {source: colour_count(region, colour) for source, colour in colours.items()}
+        shown = [s for s, c in counts[signal].items() if c.pixels >= min_pixels and c.columns >= min_columns]
         for source, count in counts[signal].items():
-            if count.pixels < min_pixels or count.columns < min_columns:
+            if source not in shown and (every_source or not shown):
                 problems.append(
                     f"panel {signal}: {source} line missing ({count.pixels} px < {min_pixels} or "
                     f"{count.columns} columns < {min_columns} of colour {tuple(colours[source])})"

@@ -151,7 +151,9 @@ def _take_snapshots(staging: Path, recordings: Sequence[str], log: TextIO) -> tu
         png = snapshot_name(recording)
         started = time.perf_counter()
         try:
-            snapshot(staging / recording, staging / png)
+            # Corrected and derived sources lie on top of the reference: one visible line per
+            # panel shows the recording is drawn.
+            snapshot(staging / recording, staging / png, every_source=False)
         except BrowserUnavailable as error:
             return tuple(taken), f"snapshots skipped: no chromium ({error})"
         print(f"harness: snapshot {png}: {time.perf_counter() - started:.1f} s", file=log)
