@@ -6,7 +6,9 @@ test of its contents reads that folder.
 
 from __future__ import annotations
 
+import io
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -20,8 +22,8 @@ import pytest
 from harness.cli import main
 from harness.outputs.snapshot import read_png
 from harness.report.errata import errata_items, errata_text
-from harness.report.section import Context
-from harness.report.validate import SECTIONS
+from harness.report.section import Context, Section
+from harness.report.validate import SECTIONS, validate
 from harness.report.time_histories import run_case
 from harness.studies.sweep import local_pool, sweep
 
@@ -30,8 +32,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
+    # Without the viewer snapshots (about 20 s each, 7 recordings): the snapshot path is tested
+    # on one recording below.
     out = tmp_path_factory.mktemp("report") / "quick"
-    status = main(["validate", "--quick", "--out", str(out)])
+    status = main(["validate", "--quick", "--out", str(out), "--no-snapshots"])
     assert status == 0
     return out
 
@@ -63,15 +67,41 @@ def test_quick_report_has_every_section_figure_and_parsable_json(quick_report):
     assert report["snapshot_note"] in markdown
 
 
-def test_quick_report_names_the_snapshots_or_why_they_were_skipped(quick_report):
+def test_quick_report_says_the_snapshots_were_not_asked_for(quick_report):
     report = json.loads((quick_report / "report.json").read_text())
-    recordings = [r for s in report["sections"].values() for r in s["recordings"]]
-    if report["snapshots"]:
-        assert len(report["snapshots"]) == len(recordings)
-        for png in report["snapshots"]:
-            assert read_png(quick_report / png).std() > 5.0
-    else:
-        assert report["snapshot_note"].startswith("snapshots skipped: no chromium")
+    assert report["snapshots"] == [] and report["snapshot_note"].startswith("snapshots skipped: not asked for")
+
+
+def _one_recording(context: Context) -> Section:
+    from helpers import write_synthetic_recording
+
+    write_synthetic_recording(context.out / "synthetic.rrd")
+    return Section(key="one", title="One recording", body="A synthetic recording.", recordings=("synthetic.rrd",))
+
+
+def test_each_recording_gets_a_snapshot_or_the_report_says_why_not(tmp_path):
+    from harness.outputs.snapshot import BrowserUnavailable, find_chromium, _playwright
+
+    report = validate(tmp_path / "r", quick=True, jobs=1, builders=[_one_recording], log=io.StringIO())
+    markdown = (tmp_path / "r" / "report.md").read_text()
+    try:
+        find_chromium(), _playwright()
+    except BrowserUnavailable:
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI must have chromium and playwright (.ci/run installs them)")
+        assert report.snapshots == () and "snapshots skipped: no chromium" in markdown
+        return
+    assert report.snapshots == ("synthetic.snapshot.png",)
+    assert read_png(tmp_path / "r" / "synthetic.snapshot.png").std() > 5.0
+    assert "](synthetic.snapshot.png)" in markdown
+
+
+def test_without_chromium_the_report_says_snapshots_skipped(tmp_path, monkeypatch):
+    monkeypatch.setenv("HARNESS_CHROMIUM", str(tmp_path / "no-such-chromium"))
+    report = validate(tmp_path / "r", quick=True, jobs=1, builders=[_one_recording], log=io.StringIO())
+    assert report.snapshots == ()
+    assert report.snapshot_note.startswith("snapshots skipped: no chromium")
+    assert "snapshots skipped: no chromium" in (tmp_path / "r" / "report.md").read_text()
 
 
 def test_quick_report_leaves_no_staging_folder(quick_report):
