@@ -128,3 +128,27 @@ def test_harness_check_works_on_a_chain_preset_unchanged(tmp_path, capsys):
 
 def test_presets_keep_the_papers_cases():
     assert {"fig2a", "fig2b"} <= set(PRESETS) and math.isclose(PRESETS["fig2b"].params.lam, 0.1)
+
+
+def test_a_user_law_by_import_path_runs_from_a_scenario_file(tmp_path):
+    scenario = tmp_path / "fene.toml"
+    scenario.write_text(
+        'format_version = 1\nsystem = "oscillator"\n'
+        '[[springs]]\nlaw = "user"\nk = 2.0\nforce = "harness.core.example_laws:fene"\n'
+        'slope = "harness.core.example_laws:fene_slope"\n'
+        '[[springs]]\nlaw = "linear"\nk = 2.0\n[initial]\nz0 = 0.5\n[run]\nperiods = 2\n'
+    )
+    summary = _json_run([str(scenario)], tmp_path / "out")
+    # No symbolic form, so no derived source; MuJoCo ran the law in the native callback and
+    # follows the mu law (measured 1.000).
+    assert set(summary["sources"]) == {"reference", "mujoco"}
+    assert summary["errors"]["mujoco"]["x"] == pytest.approx(summary["mujoco_predicted_x_error"], rel=0.2)
+
+
+def test_advise_on_five_springs_meets_its_target():
+    from harness.studies.advise import advise, check_advice
+
+    advice = advise(prepare("five_cubic"), target=1e-3)
+    check = check_advice(advice)
+    # The fastest of the four junction modes sets h; measured/target 0.999 here.
+    assert check.met and check.measured_error > 0.5 * advice.target

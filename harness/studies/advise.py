@@ -55,7 +55,7 @@ from harness.solvers.mujoco.eliminated import (
 )
 from harness.solvers.mujoco.engine import MujocoSolution
 from harness.solvers.mujoco.oscillator import simulate_oscillator
-from harness.solvers.mujoco.options import Integrator, MujocoOptions, steps_to
+from harness.solvers.mujoco.options import Integrator, MujocoOptions, fastest_frequency, steps_to
 from harness.solvers.mujoco.pendulum import simulate_pendulum
 from harness.solvers.reference.oscillator import solve_reference
 from harness.solvers.reference.pendulum import solve_pendulum_reference
@@ -240,7 +240,7 @@ def motion_of(prepared: Prepared) -> Motion:
             first_period=prepared.exact_period,
             signals=("x",),
             amplitudes={"x": turning.x},
-            omega_j=lambda mu: chain.junction_frequency(turning.elongations, mu=mu),
+            omega_j=lambda mu: fastest_frequency(chain, turning, mu=mu),
             simulate=lambda options: simulate_oscillator(
                 prepared.scaled.physical, x0=state.z0, v0=state.v0, t_end=t_end, options=options, turning=turning
             ),
