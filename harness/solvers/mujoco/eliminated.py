@@ -28,13 +28,11 @@ measured value (`STEP_ERROR`, with the first-order Euler law beside it).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Mapping
 
 import mujoco
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
 
 from harness.core.errors import OptionError
 from harness.core.springs import SeriesChain, TurningPoint
@@ -42,6 +40,7 @@ from harness.core.trajectory import Trajectory
 from harness.core.validation import require_finite
 from harness.solvers.mujoco import callback
 from harness.solvers.mujoco.engine import (
+    StepSamples,
     DIVERGENCE_FACTOR,
     configure,
     model_path,
@@ -126,7 +125,7 @@ def stiffest_frequency(chain: SeriesChain, turning: TurningPoint) -> float:
 
 
 @dataclasses.dataclass(frozen=True)
-class EliminatedSolution:
+class EliminatedSolution(StepSamples):
     """A run of the eliminated-junction model, dimensionless; satisfies `harness.core.trajectory.Solution`.
 
     Attributes
@@ -162,17 +161,6 @@ class EliminatedSolution:
     diverged_at: float | None
     wall_seconds: float
 
-    @functools.cached_property
-    def _splines(self) -> dict[str, CubicHermiteSpline]:
-        t = self.samples.t
-        return {name: CubicHermiteSpline(t, self.samples[name], self.rates[name]) for name in self.rates}
-
-    def evaluate(self, t: np.ndarray) -> Trajectory:
-        """Every signal with a rate (cubic Hermite) and energy (linear) at the times ``t``."""
-        t = np.asarray(t, dtype=float)
-        signals = {name: spline(t) for name, spline in self._splines.items()}
-        signals["energy"] = np.interp(t, self.samples.t, self.samples["energy"])
-        return Trajectory(self.source, t, signals)
 
 
 def build_model(physical: PhysicalOscillatorParams, h: float, integrator: Integrator = Integrator.RK4) -> mujoco.MjModel:

@@ -55,8 +55,26 @@ _CHECK_EVERY = 1024
 _FAST_CYCLES = 20
 
 
+class StepSamples:
+    """The dense form of stepped samples: each signal with a rate by cubic Hermite
+    interpolation between steps, the energy linearly. For dataclasses with ``source``,
+    ``samples`` (a `Trajectory` with an "energy" signal) and ``rates``."""
+
+    @functools.cached_property
+    def _splines(self) -> dict[str, CubicHermiteSpline]:
+        t = self.samples.t
+        return {name: CubicHermiteSpline(t, self.samples[name], self.rates[name]) for name in self.rates}
+
+    def evaluate(self, t: np.ndarray) -> Trajectory:
+        """Every signal with a rate (cubic Hermite) and energy (linear) at the times ``t``."""
+        t = np.asarray(t, dtype=float)
+        signals = {name: spline(t) for name, spline in self._splines.items()}
+        signals["energy"] = np.interp(t, self.samples.t, self.samples["energy"])
+        return Trajectory(self.source, t, signals)
+
+
 @dataclasses.dataclass(frozen=True)
-class MujocoSolution:
+class MujocoSolution(StepSamples):
     """A MuJoCo run, dimensionless, satisfying `harness.core.trajectory.Solution`.
 
     Attributes
@@ -103,17 +121,6 @@ class MujocoSolution:
     steps: int
     wall_seconds: float
 
-    @functools.cached_property
-    def _splines(self) -> dict[str, CubicHermiteSpline]:
-        t = self.samples.t
-        return {name: CubicHermiteSpline(t, self.samples[name], self.rates[name]) for name in self.rates}
-
-    def evaluate(self, t: np.ndarray) -> Trajectory:
-        """Every signal with a rate (cubic Hermite) and energy (linear) at the times ``t``."""
-        t = np.asarray(t, dtype=float)
-        signals = {name: spline(t) for name, spline in self._splines.items()}
-        signals["energy"] = np.interp(t, self.samples.t, self.samples["energy"])
-        return Trajectory(self.source, t, signals)
 
 
 def configure(spec: mujoco.MjSpec, options: MujocoOptions, h: float, omega: float) -> None:
