@@ -40,6 +40,7 @@ from harness.core.trajectory import Trajectory
 from harness.core.validation import require_finite
 from harness.solvers.mujoco import callback
 from harness.solvers.mujoco.engine import (
+    StepRun,
     StepSamples,
     DIVERGENCE_FACTOR,
     configure,
@@ -161,6 +162,25 @@ class EliminatedSolution(StepSamples):
     diverged_at: float | None
     wall_seconds: float
 
+    @classmethod
+    def of_run(
+        cls, run: StepRun, samples: Trajectory, rates: Mapping[str, np.ndarray], *, t_end: float, h: float,
+        limit: float, integrator: Integrator,
+    ) -> EliminatedSolution:
+        """The solution of a stepped run whose samples and rates are already dimensionless."""
+        return cls(
+            source=SOURCE,
+            t_end=min(t_end, float(samples.t[-1])),
+            samples=samples,
+            rates=rates,
+            h=h,
+            stability_limit=limit,
+            integrator=integrator,
+            steps=run.steps,
+            diverged_at=run.diverged_at,
+            wall_seconds=run.wall_seconds,
+        )
+
 
 
 def build_model(physical: PhysicalOscillatorParams, h: float, integrator: Integrator = Integrator.RK4) -> mujoco.MjModel:
@@ -239,18 +259,7 @@ def simulate_eliminated(
     sensitivities = chain.junction_sensitivities(z)
     samples = Trajectory(SOURCE, tau, {"z1": z[0], "z2": z[1], "x": x, "v": v, "energy": energy(chain, z, v)})
     rates = {"z1": sensitivities[0] * v, "z2": sensitivities[1] * v, "x": v, "v": -force}
-    return EliminatedSolution(
-        source=SOURCE,
-        t_end=min(t_end, float(tau[-1])),
-        samples=samples,
-        rates=rates,
-        h=h,
-        stability_limit=limit,
-        integrator=integrator,
-        steps=run.steps,
-        diverged_at=run.diverged_at,
-        wall_seconds=run.wall_seconds,
-    )
+    return EliminatedSolution.of_run(run, samples, rates, t_end=t_end, h=h, limit=limit, integrator=integrator)
 
 
 #: The bodies' own rotational inertia: this fraction of L_s as radius of gyration, but at least
@@ -370,15 +379,4 @@ def simulate_pendulum_eliminated(
             radius, v, swing, phi, w2, mu=0.0, junction_radius=0.0, junction_rate=0.0, hinge=hinge
         ),
     }
-    return EliminatedSolution(
-        source=SOURCE,
-        t_end=min(t_end, float(tau[-1])),
-        samples=samples,
-        rates=rates,
-        h=h,
-        stability_limit=limit,
-        integrator=integrator,
-        steps=run.steps,
-        diverged_at=run.diverged_at,
-        wall_seconds=run.wall_seconds,
-    )
+    return EliminatedSolution.of_run(run, samples, rates, t_end=t_end, h=h, limit=limit, integrator=integrator)
