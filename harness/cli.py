@@ -479,14 +479,11 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _advise(args: argparse.Namespace) -> int:
-    from harness.runs.scenario import resolve_scenarios
+    from harness.runs.scenario import prepare_scenario
     from harness.studies.advise import advise, advise_lines, check_advice, check_lines, require_target
 
     target = require_target(args.target)
-    scenarios = resolve_scenarios([args.scenario])
-    if len(scenarios) != 1:
-        raise OptionError(f"SCENARIO must be one scenario, got a folder of {len(scenarios)}")
-    advice = advise(scenarios[0].prepare(), target=target)
+    advice = advise(prepare_scenario(args.scenario), target=target)
     print("\n".join(advise_lines(advice)), flush=True)
     if args.check:
         print("\n".join(check_lines(check_advice(advice))))

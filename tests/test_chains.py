@@ -142,6 +142,8 @@ def test_a_user_law_by_import_path_runs_from_a_scenario_file(tmp_path):
     # No symbolic form, so no derived source; MuJoCo ran the law in the native callback and
     # follows the mu law (measured 1.000).
     assert set(summary["sources"]) == {"reference", "mujoco"}
+    # ... and the run says why.
+    assert "no derived source either: a user law given by import path has no symbolic form" in json.dumps(summary["flags"])
     assert summary["errors"]["mujoco"]["x"] == pytest.approx(summary["mujoco_predicted_x_error"], rel=0.2)
 
 

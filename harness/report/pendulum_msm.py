@@ -101,24 +101,16 @@ def _draw_curves(curves: study.Curves, context: Context):
                     label=f"MuJoCo ({variant.value} start)",
                 )
                 if column == 0:
-                    error_axes[0][row].errorbar(
-                        x,
-                        [r.period_errors["z"] for r in results],
-                        yerr=[r.relative_uncertainties["z"] for r in results],
-                        fmt="o-",
-                        ms=3,
-                        color=COLOURS[variant],
-                        label=f"T_z, {variant.value}",
-                    )
-                    error_axes[0][row].errorbar(
-                        x,
-                        [r.period_errors["phi"] for r in results],
-                        yerr=[r.relative_uncertainties["phi"] for r in results],
-                        fmt="s--",
-                        ms=3,
-                        color=COLOURS[variant],
-                        label=f"T_phi, {variant.value}",
-                    )
+                    for motion, fmt in (("z", "o-"), ("phi", "s--")):
+                        error_axes[0][row].errorbar(
+                            x,
+                            [r.period_errors[motion] for r in results],
+                            yerr=[r.relative_uncertainties[motion] for r in results],
+                            fmt=fmt,
+                            ms=3,
+                            color=COLOURS[variant],
+                            label=f"T_{motion}, {variant.value}",
+                        )
             if axis_name == "lam":
                 _log_lam(ax)
             else:

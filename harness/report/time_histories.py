@@ -17,7 +17,7 @@ from harness.report.figures import new_figure, save_figure
 from harness.report.section import Context, Figure, Section
 from harness.runs.api import case_hash, execute
 from harness.runs.base import Run
-from harness.runs.scenario import resolve_scenarios
+from harness.runs.scenario import prepare_scenario
 from harness.studies.sweep import sweep
 
 #: The paper's time-history figures, by the names of their shipped scenario files.
@@ -29,8 +29,7 @@ COLOURS = {"reference": "black", "msm": "tab:orange", "derived": "tab:green", "m
 
 def run_case(name: str) -> Run:
     """The shipped scenario ``name``, run as ``harness run NAME`` runs it."""
-    (scenario,) = resolve_scenarios([name])
-    return execute(scenario.prepare())
+    return execute(prepare_scenario(name))
 
 
 def _draw(run: Run, context: Context, name: str) -> Figure:

@@ -28,12 +28,9 @@ from harness.systems.oscillator.chain import ChainParams
 from harness.systems.oscillator.params import AmplitudePhase, OscillatorParams, PositionVelocity
 from harness.systems.registry import OSCILLATOR
 
-SIGNALS = OSCILLATOR.signals
-
-
 def signals_of(chain: SeriesChain) -> tuple[str, ...]:
     """The compared signals of a chain: each spring's elongation z1 ... zN, and x
-    (`SIGNALS` for the paper's two springs)."""
+    (``OSCILLATOR.signals`` for the paper's two springs)."""
     return (*(f"z{i}" for i in range(1, len(chain.springs) + 1)), "x")
 
 #: Why a chain other than the paper's has no MSM source, and what stands in.
@@ -153,28 +150,31 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
     )
 
 
-def derived_source(prepared: PreparedOscillator) -> tuple[LindstedtSolution | None, str]:
-    """The Lindstedt-Poincare solution of a general chain (`harness.systems.derivation`, order
-    `DERIVED_ORDER`) from the run's start, or None and why (a user law has no symbolic form; the
-    truncated initial map may fold)."""
+def derived_source(prepared: PreparedOscillator) -> tuple[LindstedtSolution | None, str | None]:
+    """(the Lindstedt-Poincare solution of a general chain (`harness.systems.derivation`, order
+    `DERIVED_ORDER`) from the run's start, None), or (None, why there is none: a user law has no
+    symbolic form; the truncated initial map may fold)."""
     springs = prepared.scaled.case.params.springs
     expressions = [spring.expression() for spring in springs]
     if None in expressions:
         return None, "a user law given by import path has no symbolic form to derive from"
     derivation = derive(expressions, [spring.k for spring in springs], order=DERIVED_ORDER)
     try:
-        return LindstedtSolution.of(derivation, prepared.state, t_end=prepared.t_end), "derived"
+        return LindstedtSolution.of(derivation, prepared.state, t_end=prepared.t_end), None
     except ParameterError as error:
         return None, str(error)
 
 
-def _flags(prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform_errors) -> tuple[Flag, ...]:
-    # The motion is symmetric: each spring's least elongation is minus its amplitude.
-    flags = negative_length_flags(
-        prepared.scaled.case.params.rest_lengths, [-z for z in prepared.turning.elongations], unit="L"
-    )
+def _flags(
+    prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform_errors, *, no_derived: str | None = None
+) -> tuple[Flag, ...]:
+    turning = prepared.turning
+    # Odd laws move symmetrically: each spring's least elongation is minus its amplitude.
+    least = turning.lower.elongations if turning.lower is not None else [-z for z in turning.elongations]
+    flags = negative_length_flags(prepared.scaled.case.params.rest_lengths, least, unit="L")
     if not prepared.inversion.applicable:
-        flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}"))
+        missing = f"; no derived source either: {no_derived}" if no_derived else ""
+        flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}{missing}"))
     elif msm_solution is not None:
         period_error = abs(msm_solution.period - prepared.exact_period) / prepared.exact_period
         waveform_error = waveform_errors["x"] / prepared.turning.x
@@ -215,9 +215,9 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         timestep=prepared.timestep,
     )
     sources: list[Solution] = [mujoco_solution]
-    msm_solution = waveform = None
+    msm_solution = waveform = no_derived = None
     if isinstance(params, ChainParams) and options.msm:
-        derived, _ = derived_source(prepared)
+        derived, no_derived = derived_source(prepared)
         sources = [derived, mujoco_solution] if derived is not None else sources
     if prepared.inversion.applicable and options.msm:
         msm_solution = msm.MsmSolution.of(
@@ -251,7 +251,7 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         prepared=prepared,
         solutions={solution.source: solution for solution in (reference, *sources)},
         comparison=comparison,
-        flags=_flags(prepared, mujoco_solution, msm_solution, waveform_errors),
+        flags=_flags(prepared, mujoco_solution, msm_solution, waveform_errors, no_derived=no_derived),
         details=details,
         wall_seconds=time.perf_counter() - started,
     )

@@ -322,3 +322,16 @@ def resolve_scenarios(targets: Iterable[str]) -> list[Scenario]:
                 f"{target}: scenario must be a preset ({', '.join(shipped)}), a .toml file or a folder of them"
             )
     return scenarios
+
+
+def prepare_scenario(target: str, **options: object) -> Prepared:
+    """The one scenario ``target`` (a preset name or a .toml file) prepared as ``harness run``
+    prepares it, its ``[run]`` options overridden by ``options`` (keywords of
+    `harness.runs.api.prepare`)."""
+    scenarios = resolve_scenarios([target])
+    if len(scenarios) != 1:
+        raise ScenarioError(f"{target}: must be one scenario, got a folder of {len(scenarios)}")
+    scenario = scenarios[0]
+    if options:
+        scenario = dataclasses.replace(scenario, options={**scenario.options, **options})
+    return scenario.prepare()

@@ -45,7 +45,7 @@ from harness.compare.comparison import Comparison, compare
 from harness.core.errors import OptionError
 from harness.core.trajectory import Solution
 from harness.runs.base import Prepared
-from harness.runs.oscillator import PreparedOscillator, predicted_junction_inertia_error
+from harness.runs.oscillator import PreparedOscillator, predicted_junction_inertia_error, signals_of
 from harness.runs.pendulum import PreparedPendulum
 from harness.solvers.mujoco.eliminated import (
     STEP_ERROR,
@@ -253,7 +253,7 @@ def motion_of(prepared: Prepared) -> Motion:
                 solutions,
                 grid=grid,
                 first_period=prepared.exact_period,
-                signals=OSCILLATOR.signals,
+                signals=signals_of(chain),
                 energy=functools.partial(OSCILLATOR.massless_energy, params),
             ),
         )

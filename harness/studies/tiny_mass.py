@@ -64,7 +64,8 @@ from harness.core.springs import SeriesChain
 from harness.core.trajectory import Solution, Trajectory
 from harness.runs.base import Display, Prepared, Run
 from harness.runs.oscillator import PreparedOscillator, predicted_junction_inertia_error
-from harness.runs.scenario import resolve_scenarios
+from harness.runs.registry import runner_of
+from harness.runs.scenario import prepare_scenario
 from harness.solvers.mujoco.batch import run_batch
 from harness.solvers.mujoco.engine import MujocoSolution, StepJob
 from harness.solvers.mujoco.options import Integrator, MujocoOptions
@@ -418,9 +419,7 @@ class TinyMassStudy:
 
 def prepare_case(name: str, *, periods: float, mu: float, integrator: Integrator = Integrator.RK4) -> Prepared:
     """The shipped scenario ``name`` with these run options (default timestep rule)."""
-    (scenario,) = resolve_scenarios([name])
-    options = {**scenario.options, "periods": periods, "mu": mu, "dt": None, "integrator": integrator}
-    return dataclasses.replace(scenario, options=options).prepare()
+    return prepare_scenario(name, periods=periods, mu=mu, dt=None, integrator=integrator)
 
 
 def solve_case_reference(name: str) -> Solution:
@@ -437,10 +436,6 @@ def _job(prepared: Prepared, options: MujocoOptions, t_end: float, *, skip_check
         state = prepared.state
         return oscillator_job(physical, x0=state.z0, v0=state.v0, t_end=t_end, options=options, skip_checks=skip_checks)
     return pendulum_job(physical, state=prepared.state, t_end=t_end, options=options, skip_checks=skip_checks)
-
-
-def _system(prepared: Prepared) -> str:
-    return "oscillator" if isinstance(prepared, PreparedOscillator) else "pendulum"
 
 
 def _period_unit(prepared: Prepared) -> float:
@@ -478,7 +473,7 @@ def mass_sweeps(
     sweeps = []
     for name in PRESETS:
         prepared, reference = cases[name], references[name]
-        signals = MEASURED[_system(prepared)]
+        signals = MEASURED[runner_of(prepared).system.name]
         points = []
         for mu in config.mus:
             run = runs[(name, mu)]
@@ -496,7 +491,7 @@ def mass_sweeps(
             _fit(config.mus, [p.predicted for p in points])[0] if not math.isnan(points[0].predicted) else math.nan
         )
         sweeps.append(
-            MassSweep(name, _system(prepared), config.sweep_periods, tuple(points), slope, coefficient, predicted_slope)
+            MassSweep(name, runner_of(prepared).system.name, config.sweep_periods, tuple(points), slope, coefficient, predicted_slope)
         )
     return tuple(sweeps)
 
@@ -507,7 +502,7 @@ def step_sweep(config: TinyMassConfig, reference: Solution, *, threads: int = 1)
     cases = {i: prepare_case(name, periods=config.sweep_periods, mu=mu, integrator=i) for i in Integrator}
     limits = {i: cases[i].timestep.limit for i in Integrator}
     t_end = cases[Integrator.RK4].t_end
-    signals = MEASURED[_system(cases[Integrator.RK4])]
+    signals = MEASURED[runner_of(cases[Integrator.RK4]).system.name]
     fine_h = FINE_FRACTION * min(config.fractions) * limits[Integrator.RK4]
     keys = [(i, f) for i in Integrator for f in (*config.fractions, config.beyond)]
     jobs = [_job(cases[Integrator.RK4], MujocoOptions(mu=mu, dt=fine_h), t_end)]
@@ -582,7 +577,7 @@ def corrections(
     results = []
     for index, name in enumerate(presets):
         prepared, reference = cases[name], references[name]
-        system = SYSTEMS[_system(prepared)]
+        system = SYSTEMS[runner_of(prepared).system.name]
         signals = MEASURED[system.name]
         compared = tuple(dict.fromkeys((*system.signals, *signals)))
         coarse, fine = runs[6 * index : 6 * index + 3], runs[6 * index + 3 : 6 * index + 6]

@@ -23,15 +23,9 @@ from harness.compare.comparison import SourceMetrics
 from harness.compare.metrics import binned_log_error
 from harness.core.trajectory import Solution, Trajectory
 from harness.runs.base import Prepared, display_grid
-from harness.runs.scenario import resolve_scenarios
+from harness.runs.scenario import prepare_scenario
 from harness.solvers.mujoco import eliminated
 from harness.studies.advise import AdviceCheck, Motion, advise, check_advice, motion_of
-
-
-def scenario_run(name: str) -> Prepared:
-    """The shipped (or given) scenario ``name``, prepared as ``harness run NAME`` prepares it."""
-    (scenario,) = resolve_scenarios([name])
-    return scenario.prepare()
 
 
 def eliminated_source(
@@ -121,7 +115,7 @@ class EliminatedPoint:
 
 def eliminated_point(spec: EliminatedSpec) -> EliminatedPoint:
     """Run the reference, the tiny-mass and the eliminated source of a scenario and compare them."""
-    prepared = scenario_run(spec.preset)
+    prepared = prepare_scenario(spec.preset)
     motion = motion_of(prepared)
     tiny = motion.simulate(prepared.options.mujoco)
     solution = eliminated_source(prepared, target=spec.target, motion=motion)
@@ -183,7 +177,7 @@ class AdviceSpec:
 
 def advice_point(spec: AdviceSpec) -> AdviceCheck:
     """`advise` for a shipped scenario's run (as ``harness advise --target E NAME``) and its check."""
-    return check_advice(advise(scenario_run(spec.preset), target=spec.target))
+    return check_advice(advise(prepare_scenario(spec.preset), target=spec.target))
 
 
 def eliminated_specs(quick: bool) -> Sequence[EliminatedSpec]:

@@ -75,7 +75,7 @@ class PhysicalChain:
             raise ParameterError("springs must list at least one spring, got none")
         object.__setattr__(self, "springs", tuple(self.springs))
 
-    @property
+    @functools.cached_property
     def scales(self) -> Scales:
         laws = [spring.scaled(stiffness=1.0, length=self.length).dimensionless_law() for spring in self.springs]
         compliance = sum(1.0 / (spring.k * law.slope(0.0)) for spring, law in zip(self.springs, laws))
