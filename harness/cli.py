@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import signal
 import sys
-import tempfile
+import traceback
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -35,10 +36,6 @@ EXIT_TERMINATED = 128 + signal.SIGTERM
 class Terminated(BaseException):
     """SIGTERM, raised where the process is, so that every ``finally`` cleans up as for Ctrl-C."""
 
-
-def _raise_terminated(signum, frame):
-    raise Terminated
-
 #: What ``harness --help`` tells a user (the module docstring above is for developers).
 DESCRIPTION = """\
 Check the closed-form asymptotic (multiple scales, MSM) solutions of oscillators on two cubic
@@ -60,16 +57,59 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str):
+        # "argument --jobs/-j: must be ..." (our argument types' words) reads "--jobs must be ...".
+        found = _TYPE_ERROR.match(message)
+        if found:
+            message = f"{found.group(1)} {found.group(2)}"
         sys.stderr.write(f"harness: error: {message}\n")
         raise SystemExit(EXIT_INPUT_ERROR)
 
 
+#: argparse's words for a value our argument type refused: "argument FLAG[/ALIAS]: must ...".
+_TYPE_ERROR = re.compile(r"^argument ([^\s/:]+)(?:/[^\s:]+)?: (must .*)$", re.DOTALL)
+
+
 def _whole_number(text: str) -> int:
     """An int, also written as a float that is one (``1e7``)."""
-    value = float(text)
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
     if not value.is_integer():
         raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}")
     return int(value)
+
+
+def _cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def _count(flag: str) -> Callable[[str], int]:
+    """The type of a count of processes (``--jobs``, ``--workers``): a whole number >= 1,
+    capped at the cores with a one-line note (more processes than cores only queue for them)."""
+
+    def count(text: str) -> int:
+        value = _whole_number(text)
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+        cores = _cores()
+        if value > cores:
+            sys.stderr.write(f"harness: note: {flag} {value} is more than the {cores} cores; using {cores}\n")
+            return cores
+        return value
+
+    return count
+
+
+def _folder(text: str) -> Path:
+    """An output folder; an empty name would silently mean the current folder."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"must not be empty (a folder; . for the current one), got {text!r}")
+    return Path(text)
 
 
 def _add_set(parser: argparse.ArgumentParser, help_: str) -> None:
@@ -139,6 +179,32 @@ def _epilog() -> str:
     )
 
 
+#: The options a scenario run takes (`_scenario_parser`): the rest are the file's ``[run]`` keys.
+SCENARIO_RUN_OPTIONS = ("--set", "--out", "--force", "--export", "--json", "--allow-user-laws")
+
+
+def _presets() -> list[str]:
+    from harness.core.toml import shipped_scenarios
+
+    return list(shipped_scenarios())
+
+
+def _run_description() -> str:
+    """``harness run --help``: its two forms, a system with options or scenario files."""
+    return (
+        "Solve a system three ways (reference, formula, MuJoCo), compare the sources and write a recording.\n\n"
+        "harness run takes one of two forms:\n"
+        f"  harness run SYSTEM [options]     a system ({', '.join(SYSTEM_ARGUMENTS)}) with its options, e.g.\n"
+        "                                   harness run oscillator --preset fig2b --periods 3\n"
+        "                                   (harness run SYSTEM --help lists them)\n"
+        "  harness run SCENARIO... [opts]   presets or TOML scenario files (.toml), or folders of them:\n"
+        "                                   the run's options are the file's [run] keys (periods, mu, ...);\n"
+        f"                                   this form takes {', '.join(SCENARIO_RUN_OPTIONS)}\n"
+        "                                   (harness run fig2b --help)\n"
+        f"presets: {', '.join(_presets())}"
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="harness", description=DESCRIPTION, epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter
@@ -151,14 +217,22 @@ def _parser() -> argparse.ArgumentParser:
     validate = commands.add_parser(
         "validate", help="reproduce the paper and map its formulas' validity: report.md, report.json, figures, recordings"
     )
-    validate.add_argument("--out", type=Path, default=Path("harness-report"), help="report folder (default ./harness-report)")
+    validate.add_argument("--out", type=_folder, default=Path("harness-report"), help="report folder (default ./harness-report)")
     validate.add_argument("--quick", action="store_true", help="every section at lower resolution (under a minute)")
-    validate.add_argument("--jobs", type=_whole_number, default=2, help="worker processes and MuJoCo threads (default 2)")
+    validate.add_argument(
+        "--jobs", type=_count("--jobs"), default=2, help="worker processes and MuJoCo threads (default 2, at most the cores)"
+    )
     validate.add_argument(
         "--no-snapshots", dest="snapshots", action="store_false", help="skip the viewer snapshots (about 20 s each)"
     )
 
-    run = commands.add_parser("run", help="solve a system three ways, compare, record")
+    run = commands.add_parser(
+        "run",
+        help="solve a system three ways, compare, record",
+        usage="harness run SYSTEM [options]\n       harness run SCENARIO... [options]",
+        description=_run_description(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     systems = run.add_subparsers(dest="system", required=True, parser_class=_Parser)
     for name, (help_, add_arguments, _) in SYSTEM_ARGUMENTS.items():
         parser_ = systems.add_parser(name, help=help_, description=help_)
@@ -181,7 +255,7 @@ def _parser() -> argparse.ArgumentParser:
             default=MujocoOptions.max_steps,
             help=f"refuse a run estimated above this many MuJoCo steps (default {MujocoOptions.max_steps}, or 1e7)",
         )
-        parser_.add_argument("--out", type=Path, default=Path("harness-out"), help="output directory (default ./harness-out)")
+        parser_.add_argument("--out", type=_folder, default=Path("harness-out"), help="output directory (default ./harness-out)")
         parser_.add_argument(
             "--name",
             default=None,
@@ -213,15 +287,17 @@ def _parser() -> argparse.ArgumentParser:
 
     baseline = commands.add_parser("baseline", help="write one golden file per scenario")
     baseline.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
-    baseline.add_argument("--out", type=Path, required=True, help="folder of the golden files")
-    baseline.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
+    baseline.add_argument("--out", type=_folder, required=True, help="folder of the golden files")
+    baseline.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core)")
+    baseline.add_argument("--allow-user-laws", action="store_true", help="let scenario files' user laws be imported (they run code)")
 
     check = commands.add_parser("check", help="re-run scenarios and compare them with their golden files")
     check.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
     check.add_argument("--baselines", type=Path, required=True, help="folder of the golden files")
     _add_set(check, "override a parameter of every scenario that knows it, as a model change would")
-    check.add_argument("--out", type=Path, default=Path("harness-out"), help="where a failure's .check.rrd goes")
-    check.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
+    check.add_argument("--out", type=_folder, default=Path("harness-out"), help="where a failure's .check.rrd goes")
+    check.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core)")
+    check.add_argument("--allow-user-laws", action="store_true", help="let scenario files' user laws be imported (they run code)")
     check.add_argument("--json", action="store_true", help="the report as JSON")
 
     advise = commands.add_parser(
@@ -240,19 +316,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def _check_output_directory(out: Path) -> None:
     """Refuse an --out that cannot be written, before any work and without creating anything."""
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        raise OptionError(f"--out must be a writable directory, got {str(out)!r} ({str(existing)!r} is a file)")
-    # Probe by writing (os.access says yes to root even on read-only file systems).
-    try:
-        with tempfile.TemporaryFile(dir=existing):
-            pass
-    except OSError as error:
-        raise OptionError(
-            f"--out must be a writable directory, got {str(out)!r} ({str(existing)!r}: {error.strerror})"
-        ) from None
+    from harness.outputs.files import require_writable_directory
+
+    require_writable_directory(out, name="--out")
 
 
 def _output_paths(out: Path, name: str, exports) -> list[Path]:
@@ -302,18 +368,47 @@ def _progress_bar():
     return bar, update
 
 
+class _ScenarioParser(_Parser):
+    """The parser of ``harness run SCENARIO...``: an option it does not take is named, with the
+    options it does take and where the others go (the scenario file's ``[run]`` keys)."""
+
+    def parse_args(self, args=None, namespace=None):
+        parsed, unknown = self.parse_known_args(args, namespace)
+        if unknown:
+            flags = [word for word in unknown if word.startswith("-")]
+            given = flags[0] if flags else unknown[0]
+            systems = {preset: system.name for system in (OSCILLATOR, PENDULUM) for preset in system.schema.presets}
+            first = parsed.scenarios[0]
+            command = f"harness run {systems.get(first, 'SYSTEM')} --preset {first if first in systems else 'PRESET'}"
+            self.error(
+                f"a scenario run (harness run SCENARIO...) takes only {', '.join(SCENARIO_RUN_OPTIONS)}, got {given!r}; "
+                f"write the run's options in the file's [run] table, or run a system with its options: "
+                f"{command} {' '.join(unknown)}"
+            )
+        return parsed
+
+
 def _scenario_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = _ScenarioParser(
         prog="harness run",
-        description="Run scenarios: preset names (fig2a, fig2b, fig6), scenario files (.toml) or folders of them.",
+        usage="harness run SCENARIO... [options]",
+        description="Run scenarios: preset names (" + ", ".join(_presets()) + "), scenario files (.toml) or folders "
+        "of them. The run's options (periods, mu, ...) are the file's [run] keys; a system with its options is "
+        "harness run SYSTEM [options] (harness run --help).",
     )
     parser.add_argument("scenarios", nargs="+", metavar="SCENARIO")
     _add_set(parser, "override a parameter or the initial state of every scenario, as for harness run <system>")
-    parser.add_argument("--out", type=Path, default=Path("harness-out"), help="output directory (default ./harness-out)")
+    parser.add_argument("--out", type=_folder, default=Path("harness-out"), help="output directory (default ./harness-out)")
     parser.add_argument("--force", action="store_true", help="replace the output of a different case of the same name")
     parser.add_argument("--export", action="append", default=[], choices=["csv", "npz"], help="as for harness run <system>")
     parser.add_argument(
         "--json", action="store_true", help="JSON on stdout (the summary, or a list of them for several), tables on stderr"
+    )
+    parser.add_argument(
+        "--allow-user-laws",
+        dest="allow_user_laws",
+        action="store_true",
+        help="let a scenario file's user laws (force = \"module:function\") be imported: they run code",
     )
     return parser
 
@@ -331,11 +426,23 @@ def _scenario_overrides(scenarios, assignments: list[str]) -> list[dict[str, flo
     return [parse_assignments([a for a in assignments if a.partition("=")[0].strip() in s.names], s) for s in schemas]
 
 
+def _check_scenario_targets(targets: list[str]) -> None:
+    """Refuse a word that is neither a system, a preset nor a path, naming all three kinds."""
+    presets = _presets()
+    for target in targets:
+        if target not in presets and not target.endswith(".toml") and not Path(target).exists():
+            raise OptionError(
+                f"harness run takes a system ({', '.join(SYSTEM_ARGUMENTS)}: harness run SYSTEM --help), a preset "
+                f"({', '.join(presets)}), a .toml scenario file or a folder of them, got {target!r}"
+            )
+
+
 def _run_scenarios(args: argparse.Namespace) -> int:
     from harness.runs.api import case_hash
     from harness.runs.scenario import resolve_scenarios
 
-    scenarios = resolve_scenarios(args.scenarios)
+    _check_scenario_targets(args.scenarios)
+    scenarios = resolve_scenarios(args.scenarios, allow_user_laws=args.allow_user_laws)
     _check_output_directory(args.out)
     from harness.outputs.export import ExportFormat
 
@@ -361,45 +468,81 @@ def _run_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
-def _baseline(args: argparse.Namespace) -> int:
-    from harness.regression.baseline import baseline_of, baseline_path, write_baseline
-    from harness.regression.check import run_all
-    from harness.runs.scenario import resolve_scenarios
+def _scenario_bar(total: int, label: str):
+    """A tqdm bar on stderr over ``total`` scenarios, shown only on a terminal and after 2 s."""
+    from tqdm import tqdm
 
-    scenarios = resolve_scenarios(args.scenarios)
+    return tqdm(total=total, desc=label, unit="scenario", file=sys.stderr, delay=2.0, leave=False,
+                disable=not sys.stderr.isatty())
+
+
+def _baseline(args: argparse.Namespace) -> int:
+    """Each scenario's golden file; a scenario that fails to run is named and the others are
+    still written (exit 3, the worst outcome)."""
+    from harness.regression.baseline import baseline_of, baseline_path, inconsistency, write_baseline
+    from harness.regression.check import failure_line, require_distinct_names, require_workers, resolve, run_all
+
+    workers = require_workers(args.workers)
+    scenarios = resolve(args.scenarios, allow_user_laws=args.allow_user_laws)
+    require_distinct_names(scenarios)
     _check_output_directory(args.out)
     prepared = [scenario.prepare() for scenario in scenarios]
-    outcomes = run_all(prepared, workers=min(args.workers or os.cpu_count() or 1, len(prepared)))
-    failed = [(s, o) for s, o in zip(scenarios, outcomes) if isinstance(o, BaseException)]
-    if failed:
-        scenario, error = failed[0]
-        _one_line(f"error: {scenario.source} failed to run: {type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}")
-        return EXIT_FAILED_TO_RUN
-    args.out.mkdir(parents=True, exist_ok=True)
-    for scenario, run in zip(scenarios, outcomes):
-        path = write_baseline(baseline_path(args.out, scenario), baseline_of(run, scenario, run.signals))
-        print(f"baseline: {path}")
-    return 0
+    with _scenario_bar(len(prepared), "baseline") as bar:
+        outcomes = run_all(prepared, workers=min(workers, len(prepared)), progress=bar.update)
+    status = 0
+    for scenario, outcome in zip(scenarios, outcomes):
+        if isinstance(outcome, BaseException):
+            _one_line(f"error: {scenario.source} failed to run: {failure_line(outcome)}")
+            status = EXIT_FAILED_TO_RUN
+            continue
+        baseline = baseline_of(outcome, scenario, outcome.signals)
+        problem = inconsistency(baseline)
+        if problem is not None:  # e.g. a diverged engine: no new run could ever pass it
+            _one_line(f"error: {scenario.source}: no baseline written: {problem}")
+            status = EXIT_FAILED_TO_RUN
+            continue
+        path = baseline_path(args.out, scenario)
+        try:
+            args.out.mkdir(parents=True, exist_ok=True)
+            write_baseline(path, baseline)
+        except OSError as error:
+            _one_line(f"error: cannot write {path}: {error.strerror or error}")
+            status = EXIT_FAILED_TO_RUN
+            continue
+        print(f"baseline: {path}", flush=True)
+    return status
 
 
 def _check(args: argparse.Namespace) -> int:
-    from harness.outputs.recording import write_tube_recording
-    from harness.regression.check import check_scenarios, exit_status, load_baselines, report_lines, to_json, tube_series
-    from harness.runs.scenario import resolve_scenarios
+    """The report on stdout, whatever happened to each scenario; the worst outcome's status."""
+    from harness.regression.check import (
+        CheckStatus,
+        check_scenarios,
+        exit_status,
+        load_baselines,
+        record_regression,
+        report_lines,
+        require_distinct_names,
+        require_workers,
+        resolve,
+        to_json,
+    )
 
-    scenarios = resolve_scenarios(args.scenarios)
+    workers = require_workers(args.workers)
+    scenarios = resolve(args.scenarios, allow_user_laws=args.allow_user_laws)
+    require_distinct_names(scenarios)
     overrides = _scenario_overrides(scenarios, args.assignments)
     baselines = load_baselines(scenarios, args.baselines)
     prepared = [scenario.prepare(extra) for scenario, extra in zip(scenarios, overrides)]
     _check_output_directory(args.out)
-    results = check_scenarios(scenarios, prepared, baselines, workers=args.workers)
-    checks = [check for check, _ in results]
-    for scenario, baseline, (check, run) in zip(scenarios, baselines, results):
-        if run is not None and check.signals:
-            args.out.mkdir(parents=True, exist_ok=True)
-            path = args.out / f"{scenario.name}.check.rrd"
-            series = {failure.key: tube_series(scenario, baseline, run, failure.key) for failure in check.signals}
-            write_tube_recording(path, title=f"check {scenario.name}", tau=baseline.tau, series=series, summary_markdown="\n".join(["# check", "", *(f"    {line}" for line in report_lines([check]))]))
+    with _scenario_bar(len(prepared), "check") as bar:
+        results = check_scenarios(scenarios, prepared, baselines, workers=workers, progress=bar.update)
+    checks = [
+        record_regression(scenario, baseline, check, run, args.out)
+        if run is not None and check.status is CheckStatus.REGRESSED
+        else check
+        for scenario, baseline, (check, run) in zip(scenarios, baselines, results)
+    ]
     if args.json:
         print(json.dumps(to_json(checks), indent=2, allow_nan=False))
     else:
@@ -469,6 +612,7 @@ def _run(args: argparse.Namespace) -> int:
 def _validate(args: argparse.Namespace) -> int:
     from harness.report.validate import validate
 
+    _check_output_directory(args.out)
     report = validate(args.out, quick=args.quick, jobs=args.jobs, snapshots=args.snapshots)
     missed = [goal for goal in report.goals if not goal.met]
     print(f"{report.out / 'report.md'}: {len(report.sections)} sections, {len(report.goals) - len(missed)} of "
@@ -506,23 +650,117 @@ def _one_line(message: str) -> None:
     sys.stderr.write(f"harness: {message}\n")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the command; every failure is one line on stderr and an exit status.
+#: The command-line flag of each option field an error may name (`HarnessInputError.field`);
+#: a parameter of a system's case is given with ``--set NAME=VALUE``.
+FLAGS: dict[str, str] = {
+    "mu": "--mu",
+    "periods": "--periods",
+    "integrator": "--integrator",
+    "dt": "--dt",
+    "max_steps": "--max-steps",
+    "out": "--out",
+    "name": "--name",
+    "springs": "--spring",
+    "msm_order": "--msm-order",
+    "variant": "--variant",
+    "compare_with": "--compare-with",
+    "jobs": "--jobs",
+    "workers": "--workers",
+    "baselines": "--baselines",
+    "target": "--target",
+    "port": "--port",
+}
 
-    0 success; 1 a failure during the run (a full disk, an internal error), or for ``check`` a
-    regression; 2 bad input, refused before computing wherever it can be known then (for
-    ``check`` also a missing, corrupt or stale baseline); 3 (``check``, ``baseline``) a
-    scenario failed to run; 130 SIGINT; 143 SIGTERM; 141 a closed stdout, quietly.
+#: The status of a bug or of a file that cannot be written: for the commands whose status 1 means
+#: "a regression" or "a missed target", a failure to complete must not read as one.
+FAILED_TO_COMPLETE: dict[str, int] = {"check": EXIT_FAILED_TO_RUN, "baseline": EXIT_FAILED_TO_RUN, "advise": EXIT_FAILED_TO_RUN}
+
+
+def _flag_of(field: str | None) -> str | None:
+    """The flag a user typed for ``field``: an option's own, or ``--set NAME`` for a case parameter."""
+    if field is None:
+        return None
+    if field in FLAGS:
+        return FLAGS[field]
+    from harness.systems.registry import SYSTEMS
+
+    if any(field in system.schema.names for system in SYSTEMS.values()):
+        return f"--set {field}"
+    return None
+
+
+def _input_error_line(error: HarnessInputError) -> str:
+    """The error in the command line's words: the flag that set the field, where one did."""
+    from harness.core.errors import ScenarioError
+
+    message = str(error)
+    flag = None if isinstance(error, ScenarioError) else _flag_of(error.field)
+    if flag is None or flag in message:
+        return f"error: {message}"
+    return f"error: {message} ({flag})"
+
+
+class _Signals:
+    """SIGINT and SIGTERM as they arrived, even where their exception was swallowed or turned
+    into another one on the way up (an import whose module initialisation was interrupted
+    fails with ``ImportError: initialization failed``)."""
+
+    status: int | None = None
+
+    @classmethod
+    def raise_terminated(cls, signum, frame):
+        cls.status = EXIT_TERMINATED
+        raise Terminated
+
+    @classmethod
+    def raise_interrupted(cls, signum, frame):
+        cls.status = EXIT_INTERRUPTED
+        raise KeyboardInterrupt
+
+    @classmethod
+    def install(cls) -> list[tuple[int, object]]:
+        """Our handlers, on the main thread only; the previous ones to put back."""
+        cls.status = None
+        previous = []
+        try:
+            previous.append((signal.SIGTERM, signal.signal(signal.SIGTERM, cls.raise_terminated)))
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                previous.append((signal.SIGINT, signal.signal(signal.SIGINT, cls.raise_interrupted)))
+        except ValueError:  # not the main thread: leave the process's handlers alone
+            pass
+        return previous
+
+
+def _interruption(error: BaseException) -> int | None:
+    """The exit status of a signal behind ``error``, or None where no signal came."""
+    seen: set[int] = set()
+    cause: BaseException | None = error
+    while cause is not None and id(cause) not in seen:
+        seen.add(id(cause))
+        if isinstance(cause, KeyboardInterrupt):
+            return EXIT_INTERRUPTED
+        if isinstance(cause, Terminated):
+            return EXIT_TERMINATED
+        cause = cause.__cause__ or cause.__context__
+    return _Signals.status
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command; every failure is an exit status, and every input error one line on stderr.
+
+    0 success; 1 for ``run`` and ``validate`` a bug or a file that cannot be written, for
+    ``check`` a regression and for ``advise --check`` a missed target; 2 bad input, refused
+    before computing wherever it can be known then (for ``check`` also a missing, corrupt or
+    stale baseline); 3 (``check``, ``baseline``, ``advise``) a bug, a scenario that could not
+    complete or a file that cannot be written; 130 SIGINT; 143 SIGTERM; 141 a closed stdout,
+    quietly. A bug prints its traceback.
     """
-    try:
-        previous = signal.signal(signal.SIGTERM, _raise_terminated)
-    except ValueError:  # not the main thread: leave the process's handlers alone
-        previous = None
+    previous = _Signals.install()
     try:
         return _dispatch(argv)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous:
+            signal.signal(signum, handler)
 
 
 def _is_scenario_run(argv: list[str]) -> bool:
@@ -530,44 +768,62 @@ def _is_scenario_run(argv: list[str]) -> bool:
     return len(argv) > 1 and argv[0] == "run" and argv[1] not in SYSTEM_ARGUMENTS and not argv[1].startswith("-")
 
 
+def _parse(argv: list[str]) -> argparse.Namespace:
+    if _is_scenario_run(argv):
+        args = _scenario_parser().parse_args(argv[1:])
+        args.command = "run-scenarios"
+        return args
+    return _parser().parse_args(argv)
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "run": _run,
+    "run-scenarios": _run_scenarios,
+    "baseline": _baseline,
+    "check": _check,
+    "validate": _validate,
+    "advise": _advise,
+    "view": _view,
+    "bench": _bench,
+}
+
+
 def _dispatch(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    command = argv[0] if argv else None
     try:
         try:
-            if _is_scenario_run(argv):
-                args = _scenario_parser().parse_args(argv[1:])
-                args.command = "run-scenarios"
-            else:
-                args = _parser().parse_args(argv)
+            args = _parse(argv)
         except SystemExit as exit_:  # usage errors (already reported in one line) and --help
             return int(exit_.code or 0)
-        commands = {"run": _run, "run-scenarios": _run_scenarios, "baseline": _baseline, "check": _check}
-        return {**commands, "validate": _validate, "advise": _advise, "view": _view, "bench": _bench}[args.command](args)
+        return COMMANDS[args.command](args)
     except HarnessInputError as error:
-        _one_line(f"error: {error}")
+        _one_line(_input_error_line(error))
         return EXIT_INPUT_ERROR
-    except KeyboardInterrupt:
-        _one_line("interrupted")
-        return EXIT_INTERRUPTED
-    except Terminated:
-        _one_line("terminated")
-        return EXIT_TERMINATED
     except BrokenPipeError:
         # The reader went away: say nothing more, and let no later flush fail at exit.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         os.close(devnull)
         return EXIT_BROKEN_PIPE
-    except OSError as error:
-        where = f" {error.filename}" if error.filename else ""
-        _one_line(f"error: cannot write{where}: {error.strerror or error}")
-        return EXIT_FAILURE
-    except Exception as error:  # a bug: one line, and the traceback on request
-        if os.environ.get("HARNESS_DEBUG"):
+    except BaseException as error:  # noqa: BLE001 - every way out gets its status
+        status = _interruption(error)
+        if status is not None:
+            _one_line("interrupted" if status == EXIT_INTERRUPTED else "terminated")
+            return status
+        if isinstance(error, SystemExit):
             raise
-        _one_line(f"error: internal error: {type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''} "
-                  "(HARNESS_DEBUG=1 shows the traceback)")
-        return EXIT_FAILURE
+        failed = FAILED_TO_COMPLETE.get(command, EXIT_FAILURE)
+        if isinstance(error, OSError):
+            where = f" {error.filename}" if error.filename else ""
+            _one_line(f"error: cannot write{where}: {error.strerror or error}")
+            return failed
+        if not isinstance(error, Exception):
+            raise
+        # A bug: its traceback, for the report, then the one line every failure ends with.
+        traceback.print_exc(file=sys.stderr)
+        _one_line(f"error: internal error (a bug in harness, please report it): {type(error).__name__}")
+        return failed
 
 
 if __name__ == "__main__":

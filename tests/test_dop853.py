@@ -52,25 +52,23 @@ def _both(chain, f0, t_end, rtol, atol, max_step):
     return ref, fast
 
 
-def _assert_same(ref, fast, t_end):
+def _assert_close(ref, fast, t_end):
     assert fast.n_steps == len(ref.t) - 1
     assert fast.nfev == ref.nfev
-    # Where numpy's BLAS sums the stages as the port does (dop853.blas_sums_match), the port
-    # repeats scipy's arithmetic bit for bit: exact equality (measured 0 in every comparison
-    # below). With another BLAS build the sums round differently by ~1e-16 per step; over the
-    # ~400 steps of these runs (386 measured) that stays under 1e-13 relative in the step times
-    # and 1e-12 absolute in the O(1) states.
-    exact = dop853.blas_sums_match()
-    rtol, atol = (0.0, 0.0) if exact else (1e-13, 1e-12)
-    np.testing.assert_allclose(fast.ts, ref.t, rtol=rtol, atol=0.0)
-    np.testing.assert_allclose(fast.y_old, ref.y.T[:-1], rtol=0.0, atol=atol)
+    # The port sums the stages left to right, scipy through numpy's BLAS, whose order depends on
+    # the CPU: the two round differently by ~1e-16 per step. Over the ~400 steps of these runs
+    # (386 measured) that stays under 1e-13 relative in the step times and 1e-12 absolute in the
+    # O(1) states. Measured on an AMD EPYC (AVX2; this test, printing the maxima): step times equal, states
+    # within 1.9e-15 (lam8), 5.6e-16 (lam0.1), 5.0e-16 (linear): the step cap sets these steps.
+    np.testing.assert_allclose(fast.ts, ref.t, rtol=1e-13, atol=0.0)
+    np.testing.assert_allclose(fast.y_old, ref.y.T[:-1], rtol=0.0, atol=1e-12)
     t = np.linspace(0.0, t_end, 2001)
-    np.testing.assert_allclose(fast(t), ref.sol(t), rtol=0.0, atol=atol)
+    np.testing.assert_allclose(fast(t), ref.sol(t), rtol=0.0, atol=1e-12)
     # At the step boundaries the segment choice (side="left") matters for the interpolant used.
-    np.testing.assert_allclose(fast(ref.t), ref.sol(ref.t), rtol=0.0, atol=atol)
+    np.testing.assert_allclose(fast(ref.t), ref.sol(ref.t), rtol=0.0, atol=1e-12)
     # Scalar call has the shape of OdeSolution's scalar call.
     assert fast(0.5 * t_end).shape == (2,)
-    np.testing.assert_allclose(fast(0.5 * t_end), ref.sol(0.5 * t_end), rtol=0.0, atol=atol)
+    np.testing.assert_allclose(fast(0.5 * t_end), ref.sol(0.5 * t_end), rtol=0.0, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -83,24 +81,27 @@ def test_matches_scipy_dop853_with_step_cap(name):
     ref, fast = _both(
         chain, chain.force_at(x0), t_end, RTOL, RTOL * turning.force, period / MIN_STEPS_PER_PERIOD
     )
-    _assert_same(ref, fast, t_end)
+    _assert_close(ref, fast, t_end)
 
 
 @pytest.mark.parametrize(("name", "x0", "rtol"), [("lam8", 3.0, 1e-6), ("lam0.1", 2.0, 1e-4)])
-def test_matches_scipy_dop853_with_rejected_steps(name, x0, rtol):
+def test_takes_the_step_count_of_scipy_dop853_with_rejected_steps(name, x0, rtol):
     # No step cap and loose tolerances at large amplitude: the controller then rejects steps
     # (about a third of the attempts), so the rejection logic is compared too. An accept/reject
-    # decision is discontinuous in the error norm: only a bit-for-bit port reproduces the step
-    # sequence here (with plain left-to-right sums 3 of 4 such runs were seen to diverge).
-    if not dop853.blas_sums_match():
-        pytest.skip("numpy's BLAS rounds the stage sums differently from the port on this build")
+    # decision is discontinuous in the error norm, and the port's sums round differently from
+    # numpy's BLAS, so the step sequences may part: the accepted steps are compared in number.
+    # Measured (this machine): 124 vs scipy's 123 (lam8) and 68 vs 67 (lam0.1), 0.8 % and 1.5 %;
+    # 2 % bounds one step more or fewer in either run.
     lam, alphas, _ = CASES[name]
     chain = _chain(lam, alphas)
     f0 = chain.force_at(x0)
     ref, fast = _both(chain, f0, 30.0, rtol, rtol * f0, np.inf)
-    accepted_cost = 15 * (len(ref.t) - 1) + 2  # 12 + 3 dense stages per step, 2 initial calls
-    assert ref.nfev > accepted_cost + 12 * 10, "case no longer exercises rejected steps"
-    _assert_same(ref, fast, 30.0)
+    for solution, steps in (("scipy", len(ref.t) - 1), ("port", fast.n_steps)):
+        nfev = ref.nfev if solution == "scipy" else fast.nfev
+        accepted_cost = 15 * steps + 2  # 12 + 3 dense stages per step, 2 initial calls
+        assert nfev > accepted_cost + 12 * 10, f"{solution}: case no longer exercises rejected steps"
+    assert abs(fast.n_steps - (len(ref.t) - 1)) <= 0.02 * (len(ref.t) - 1)
+    assert fast.t_max == 30.0
 
 
 def test_linear_force_is_the_cosine():

@@ -10,7 +10,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -41,10 +40,10 @@ REFUSED = [
     ("oscillator", ["--dt", "1e-9"], "estimated 5.65e+10 MuJoCo steps"),
     ("oscillator", ["--set", "alpha1=1e8"], "b0 must be < 0.002259"),
     ("oscillator", ["--set", "lam=1e4"], "b0 must be < 4.941e-05"),
-    ("oscillator", ["--set", "lam=1e-9"], "--max-steps 1e+07"),
+    ("oscillator", ["--set", "lam=1e-9"], "max_steps = 1e+07"),
     ("oscillator", ["--periods", "1e-6"], "periods must be in [1, 10000]"),
     ("oscillator", ["--periods", "10000"], "estimated 2.08e+07 MuJoCo steps"),
-    ("pendulum", ["--dt", "1e-9"], "--max-steps 1e+07"),
+    ("pendulum", ["--dt", "1e-9"], "max_steps = 1e+07"),
 ]
 
 
@@ -123,35 +122,7 @@ def test_sigterm_while_the_recording_is_written_exits_143_and_leaves_nothing(tmp
     assert _files(tmp_path) == []
 
 
-def _cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def _wait_until_stepping(process: subprocess.Popen) -> None:
-    # The imports and the preparation cost about 1.5 s of CPU here; past 2.5 s the run is
-    # stepping (the run takes about 8 s). CPU time, not wall time, so a loaded machine waits longer.
-    deadline = time.monotonic() + 60
-    while _cpu_seconds(process.pid) < 2.5:
-        assert process.poll() is None and time.monotonic() < deadline
-        time.sleep(0.05)
-
-
-def _long_run(out: Path) -> subprocess.Popen:
-    # About 6e5 MuJoCo steps, 5 s here: long enough to be interrupted while stepping.
-    command = [sys.executable, "-m", "harness.cli", "run", "oscillator", "--dt", "9.07e-5", "--out", str(out)]
-    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-
-
-@pytest.mark.parametrize("sig, status, line", [(signal.SIGINT, 130, "harness: interrupted"), (signal.SIGTERM, 143, "harness: terminated")])
-def test_a_signal_during_a_run_exits_with_its_status_and_leaves_nothing(sig, status, line, tmp_path):
-    process = _long_run(tmp_path)
-    _wait_until_stepping(process)
-    process.send_signal(sig)
-    out, err = process.communicate(timeout=60)
-    assert process.returncode == status, err
-    assert _one_line(err) == line and out == ""
-    assert _files(tmp_path) == []
+# A signal while stepping and during the imports: tests/test_signals.py (waits for events).
 
 
 def test_a_closed_pipe_ends_quietly(tmp_path):

@@ -3,7 +3,6 @@ manifold and timestep of N - 1 junctions, and the 3D scene (issue 11, part 3).""
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from pathlib import Path
@@ -20,7 +19,6 @@ from harness.core.case import Scales
 from harness.core.errors import OptionError
 from harness.core.laws import FunctionSpring, LinearSpring, PolynomialSpring
 from harness.core.springs import CubicSpring, SeriesChain
-from harness.core.version import library_versions
 from harness.outputs.scenes import OscillatorScene, log_scene_oscillator
 from harness.runs.oscillator import predicted_junction_inertia_error
 from harness.solvers.msm import oscillator as msm
@@ -32,7 +30,7 @@ from harness.solvers.reference.oscillator import solve_reference
 from harness.systems.oscillator import equations, exact
 from harness.systems.oscillator.params import PRESETS
 
-DIGESTS = Path(__file__).parent / "data" / "mujoco_two_springs_digests.json"
+SAVED = Path(__file__).parent / "data" / "mujoco_two_springs_values.json"
 SIGNALS = ("z1", "z2", "x", "v")
 SCALES = Scales(mass=2.0, length=0.5, stiffness=3.0)
 
@@ -53,28 +51,44 @@ def chain_run(chain: SeriesChain, x0: float, t_end: float, v0: float = 0.0, skip
     )
 
 
-def _digest(values: np.ndarray) -> str:
-    return hashlib.sha256(np.ascontiguousarray(values, dtype=np.float64).tobytes()).hexdigest()
+# --- N = 2: the paper's springs are the two-spring model of before, to round-off ----------------
+
+#: How far a saved qpos/qvel row may move. Measured: moving x0 by 1 ulp moves qpos by at most
+#: 1.6e-14 and qvel by 8.0e-14 over these 30 tau (the junction's fast mode takes up the offset;
+#: the four runs of `test_two_cubic_springs_step_as_the_two_spring_model`, x0 * (1 + eps)). A
+#: CPU that rounds differently perturbs every one of the ~1e4 steps by about that much: a random
+#: walk of sqrt(1e4) = 100 such kicks, 8e-12, which 1e-11 covers.
+SAVED_ROW_ATOL = 1e-11
 
 
-# --- N = 2: the paper's springs are exactly the two-spring model of before ----------------------
+def _two_spring_run(preset: str, stiffness: Stiffness, t_end: float):
+    case = PRESETS[preset]
+    state = msm.initial_state(case.params, case.initial)
+    job = oscillator_job(
+        case.params.to_physical(), x0=state.z0, v0=state.v0, t_end=t_end, options=MujocoOptions(stiffness=stiffness)
+    )
+    return run_steps(job.model, job.qpos0, job.qvel0, t_end=job.t_end, h=job.h, omega=job.omega, bound=job.bound, stiffness=stiffness)
 
 
 @pytest.mark.parametrize("preset", ["fig2a", "fig2b"])
 @pytest.mark.parametrize("stiffness", [Stiffness.CALLBACK, Stiffness.NATIVE_POLYNOMIAL], ids=lambda s: s.value)
-def test_two_cubic_springs_step_bit_for_bit_as_the_two_spring_model(preset, stiffness):
-    saved = json.loads(DIGESTS.read_text())
-    if saved["versions"] != library_versions():
-        pytest.skip(f"digests saved under {saved['versions']}, running {library_versions()}")
-    case = PRESETS[preset]
-    state = msm.initial_state(case.params, case.initial)
-    job = oscillator_job(
-        case.params.to_physical(), x0=state.z0, v0=state.v0, t_end=saved["t_end"], options=MujocoOptions(stiffness=stiffness)
-    )
-    run = run_steps(job.model, job.qpos0, job.qvel0, t_end=job.t_end, h=job.h, omega=job.omega, bound=job.bound, stiffness=stiffness)
+def test_two_cubic_springs_step_as_the_two_spring_model(preset, stiffness):
+    saved = json.loads(SAVED.read_text())
+    run = _two_spring_run(preset, stiffness, saved["t_end"])
     expected = saved["cases"][f"{preset}/{stiffness.value}"]
     assert run.steps == expected["steps"]
-    assert (_digest(run.qpos), _digest(run.qvel)) == (expected["qpos"], expected["qvel"])
+    rows = expected["rows"]
+    np.testing.assert_allclose(run.qpos[rows], expected["qpos"], rtol=0.0, atol=SAVED_ROW_ATOL)
+    np.testing.assert_allclose(run.qvel[rows], expected["qvel"], rtol=0.0, atol=SAVED_ROW_ATOL)
+
+
+@pytest.mark.parametrize("stiffness", [Stiffness.CALLBACK, Stiffness.NATIVE_POLYNOMIAL], ids=lambda s: s.value)
+def test_a_repeated_run_steps_bit_for_bit_in_one_process(stiffness):
+    # Same process, same machine: nothing may differ, not even round-off.
+    first, second = (_two_spring_run("fig2a", stiffness, 3.0) for _ in range(2))
+    assert first.steps == second.steps
+    np.testing.assert_array_equal(first.qpos, second.qpos)
+    np.testing.assert_array_equal(first.qvel, second.qvel)
 
 
 def test_two_cubic_springs_reach_jnt_user_as_the_same_floats():
@@ -87,23 +101,41 @@ def test_two_cubic_springs_reach_jnt_user_as_the_same_floats():
     assert [model.body(i).name for i in range(model.nbody)] == ["world", "junction", "body"]
 
 
-def test_general_balance_and_frequency_equal_the_two_spring_formulas_bit_for_bit():
+def test_the_junction_balance_of_two_springs_is_the_papers():
+    # z1 by bisection-free Newton (SeriesChain.split), r1 = g1/(g1 + g2) and its x-derivative by
+    # finite differences of r1: central differences with step 1e-5 are accurate to O(1e-10) here.
     chain = PRESETS["fig2a"].params.chain
     x = np.linspace(-1.3, 1.3, 11)
     balance = equations.junction_balance(chain, x)
-    z1, r1, dr1 = chain.junction_balance(x)
-    for general, two in zip((balance.positions[0], balance.sensitivities[0], balance.curvatures[0]), (z1, r1, dr1)):
-        np.testing.assert_array_equal(general, two)
+    z1, z2 = chain.elongations(balance.force)
+    np.testing.assert_array_equal(balance.positions[0], z1)
+    np.testing.assert_allclose(z1 + z2, x, rtol=0.0, atol=8 * np.finfo(float).eps)
+    (c1, c2), (spring1, spring2) = chain.stiffnesses, chain.springs
+    g1, g2 = 1.0 / (c1 * spring1.slope(z1)), 1.0 / (c2 * spring2.slope(z2))
+    np.testing.assert_allclose(balance.sensitivities[0], g1 / (g1 + g2), rtol=4 * np.finfo(float).eps)
+    step = 1e-5
+    ahead, behind = equations.junction_balance(chain, x + step), equations.junction_balance(chain, x - step)
+    derivative = (ahead.sensitivities[0] - behind.sensitivities[0]) / (2 * step)
+    np.testing.assert_allclose(balance.curvatures[0], derivative, rtol=0.0, atol=1e-8)
     turning = exact.turning_point(chain, x0=0.9, v0=0.0)
-    assert equations.junction_frequency(chain, turning.elongations, mu=1e-4) == chain.junction_frequency(turning.elongations, mu=1e-4)
+    kappa = [c * s.slope(z) for c, s, z in zip(chain.stiffnesses, chain.springs, turning.elongations)]
+    assert equations.junction_frequency(chain, turning.elongations, mu=1e-4) == math.sqrt((kappa[0] + kappa[1]) / 1e-4)
 
 
 @pytest.mark.parametrize("preset", ["fig2a", "fig2b"])
-def test_the_paper_form_of_the_shift_is_the_general_solve_to_round_off(preset):
+def test_the_general_shift_of_two_springs_is_the_papers_to_round_off(preset):
+    # One junction: delta = -mu lam a_1 / ((1 + lam)(f_1'(z_1) + lam f_2'(z_2))), the paper's form
+    # of mu a = -K delta with K = c1 f1' + c2 f2', c = ((1 + lam)/lam, 1 + lam).
     params = PRESETS[preset].params
     x, v = np.linspace(-1.0, 1.0, 9), np.linspace(0.7, -0.7, 9)
-    paper = equations.OscillatorManifold(params.chain, 1e-3, params.lam).shift(x, v)[0]
-    general = equations.OscillatorManifold(params.chain, 1e-3).shift(x, v)[0]
+    manifold = equations.OscillatorManifold(params.chain, 1e-3)
+    balance = manifold.balance(x)
+    z1, z2 = balance.elongations
+    spring1, spring2 = params.chain.springs
+    lam = params.lam
+    acceleration = balance.sensitivities[0] * -balance.force + balance.curvatures[0] * v * v
+    paper = -1e-3 * lam * acceleration / ((1.0 + lam) * (spring1.slope(z1) + lam * spring2.slope(z2)))
+    general = manifold.shift(x, v)[0]
     # Two orderings of the same quotient: measured 4.4e-16 (fig2a), 3.0e-16 (fig2b) of max |delta|.
     assert np.max(np.abs(paper - general)) <= 1e-14 * np.max(np.abs(paper))
 

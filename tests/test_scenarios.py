@@ -89,16 +89,16 @@ BAD = [
     ("unknown top key", HEADER + "[paramters]\nlam = 1\n", "paramters is not a key of a scenario (did you mean parameters?)"),
     ("unknown parameter", HEADER + "[parameters]\nlamda = 1\n", "parameters.lamda is not a key of a scenario (did you mean parameters.lam?)"),
     ("wrong type", HEADER + '[parameters]\nlam = "big"\n', "parameters.lam must be a number, got 'big' (str)"),
-    ("wrong type of option", HEADER + "[run]\nintegrator = 4\n", "run.integrator must be a str, got 4 (int)"),
+    ("wrong type of option", HEADER + "[run]\nintegrator = 4\n", "run.integrator must be text, got 4 (int)"),
     ("out of range", HEADER + "[parameters]\nlam = -1.0\n", "parameters.lam: lam must be > 0, got -1.0"),
     ("out of range option", HEADER + "[run]\nperiods = 0.5\n", "run.periods: periods must be in [1, 10000]"),
     ("bad choice", HEADER + '[run]\nintegrator = "rk5"\n', "run.integrator: integrator must be one of rk4, euler, implicitfast"),
     ("tolerance range", HEADER + "[tolerances]\nrel = -1.0\n", "tolerances.rel must be >= 0, got -1.0"),
-    ("format version", 'format_version = 2\nsystem = "oscillator"\n', "format_version must be 1, got 2"),
+    ("format version", 'format_version = 2\nsystem = "oscillator"\n', "format_version must be the integer 1, got 2"),
     ("system", 'format_version = 1\nsystem = "rotor"\n', "system must be one of oscillator, pendulum, got 'rotor'"),
     ("spring law", HEADER + '[[springs]]\nlaw = "elastic"\nk = 1\n', "springs[1].law must be one of linear, cubic, polynomial, expression, user, got 'elastic'"),
     ("spring key", HEADER + '[[springs]]\nlaw = "linear"\nk = 1\nLambda = 0\n', "springs[1].Lambda is not a key of a scenario; the keys are law, k, L0"),
-    ("spring missing k", HEADER + '[[springs]]\nlaw = "cubic"\nLambda = 1\n', "springs[1]: springs[1] k must be given"),
+    ("spring missing k", HEADER + '[[springs]]\nlaw = "cubic"\nLambda = 1\n', "springs[1].k must be given (the stiffness at rest, N/m)"),
     ("pendulum chain", 'format_version = 1\nsystem = "pendulum"\n[[springs]]\nlaw = "linear"\nk = 1\n', "springs of pendulum must be two cubic springs"),
     ("both forms", HEADER + '[parameters]\nlam = 1\n[[springs]]\nlaw = "cubic"\nk = 1\nLambda = 0\nL0 = 1\n[[springs]]\nlaw = "cubic"\nk = 1\nLambda = 0\nL0 = 1\n', "springs and [parameters] must not both be given"),
     ("invalid TOML", HEADER + "[run\nperiods = 3\n", "invalid TOML"),
@@ -123,7 +123,8 @@ def test_a_missing_scenario_file_or_an_empty_folder_is_refused(tmp_path, capsys)
     assert main(["run", str(tmp_path / "empty")]) == 2
     assert "holds no scenario" in capsys.readouterr().err
     assert main(["run", "fig9"]) == 2
-    assert "scenario must be a preset (fig2a, fig2b, fig6, five_cubic, soft_spring, telli_kopmaz)" in capsys.readouterr().err
+    # (The command line lists the systems too.)
+    assert "a preset (fig2a, fig2b, fig6, five_cubic, soft_spring, telli_kopmaz)" in capsys.readouterr().err
 
 
 def test_a_scenario_names_a_preset_a_file_or_a_folder(tmp_path):

@@ -1,12 +1,22 @@
 """Issue 8, section 5 and part of section 3: the shipped errata, the user-facing command line
-(--help, --version, negative numbers, bench units) and Markdown-safe summary tables."""
+(--help, --version, negative numbers, bench units) and Markdown-safe summary tables. Issue 16,
+parts 4 and 5: the top-level models/ installed as harness.models by every kind of install, and
+every imported distribution declared."""
 
 from __future__ import annotations
 
+import ast
+import importlib.metadata
 import json
 import re
+import shutil
+import subprocess
+import sys
+import sysconfig
+import zipfile
 from pathlib import Path
 
+import mujoco
 import pytest
 from markdown_it import MarkdownIt
 
@@ -15,7 +25,9 @@ from harness import bench
 from harness.cli import main
 from harness.core.version import __version__
 from harness.outputs.registry import summarize
+from harness.core.toml import read_toml
 from harness.outputs.summaries.common import markdown, markdown_cell, text_table
+from harness.solvers.mujoco.engine import model_path
 
 ROOT = Path(__file__).resolve().parent.parent
 ERRATA = ROOT / "harness" / "errata.md"
@@ -226,3 +238,166 @@ def test_text_table_is_not_escaped(summary):
 def test_markdown_cell_escapes_every_pipe():
     assert markdown_cell("max |x - ref|") == "max \\|x - ref\\|"
     assert markdown_cell("6.3, n/a") == "6.3, n/a"
+
+
+# --- 7. the layout: models/ at the top level, installed as harness.models ---------------------
+
+PYPROJECT = read_toml(ROOT / "pyproject.toml")
+MODELS = sorted(path.name for path in (ROOT / "models").glob("*.xml"))
+#: What an installed harness prints about its models: each one's path, and that it compiles.
+_PROBE = """
+import json, mujoco, harness.models
+from harness.solvers.mujoco.engine import model_path
+names = {names!r}
+print(json.dumps({{"package": harness.models.__file__,
+                   "models": {{n: str(model_path(n)) for n in names}},
+                   "bodies": {{n: mujoco.MjModel.from_xml_path(str(model_path(n))).nbody for n in names}}}}))
+"""
+
+
+def test_the_models_live_at_the_top_level_and_nowhere_else():
+    assert MODELS == ["oscillator.xml", "oscillator_eliminated.xml", "pendulum.xml", "pendulum_eliminated.xml"]
+    assert (ROOT / "models" / "__init__.py").is_file()
+    assert not (ROOT / "harness" / "models").exists()  # no copy beside the code
+
+
+def test_the_listed_packages_are_every_package_folder_of_the_tree():
+    # packages are listed by hand (packages.find drops a mapped package): a new subpackage
+    # missing from the list would be missing from the wheel.
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "harness").rglob("__init__.py")}
+    assert set(PYPROJECT["tool"]["setuptools"]["packages"]) == found | {"harness.models"}
+    assert PYPROJECT["tool"]["setuptools"]["package-dir"] == {"harness.models": "models"}
+
+
+def test_every_model_loads_through_the_package_and_compiles():
+    # Whatever the install, model_path finds the files through importlib.resources.
+    for name in MODELS:
+        path = model_path(name)
+        assert path.read_bytes() == (ROOT / "models" / name).read_bytes(), name
+        assert mujoco.MjModel.from_xml_path(str(path)).nbody >= 2, name
+
+
+def _declared() -> set[str]:
+    """The distribution names of the dependencies and of every extra, normalised."""
+    requirements = [*PYPROJECT["project"]["dependencies"]]
+    for extra in PYPROJECT["project"]["optional-dependencies"].values():
+        requirements += extra
+    names = {re.match(r"[A-Za-z0-9._-]+", requirement).group(0) for requirement in requirements}
+    return {re.sub(r"[-_.]+", "-", name).lower() for name in names}
+
+
+def test_every_distribution_harness_imports_is_declared():
+    modules = set()
+    for path in (ROOT / "harness").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                modules |= {alias.name.split(".")[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                modules.add(node.module.split(".")[0])
+    modules -= set(sys.stdlib_module_names) | {"harness"}
+    assert {"PIL", "pyarrow", "sksundae"} <= modules  # the ones once left to other packages
+    distributions = importlib.metadata.packages_distributions()
+    declared = _declared()
+    # A module not installed here (tomli, on Python >= 3.11) must be declared by its own name.
+    missing = {m for m in modules if not declared & {d.lower() for d in distributions.get(m, [m])}}
+    assert missing == set()
+
+
+def test_ida_is_an_extra_that_the_test_extra_includes():
+    dependencies = {re.match(r"[\w-]+", r).group(0) for r in PYPROJECT["project"]["dependencies"]}
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert "scikit-sundae" not in dependencies and any(r.startswith("scikit-sundae") for r in extras["ida"])
+    assert any(r.startswith("harness[") and "ida" in r for r in extras["test"])
+
+
+def test_the_license_file_is_the_declared_apache_license():
+    text = (ROOT / "LICENSE").read_text(encoding="utf-8")
+    assert PYPROJECT["project"]["license"] == {"text": "Apache-2.0"}
+    assert "Apache License\n                           Version 2.0, January 2004" in text
+    assert "END OF TERMS AND CONDITIONS" in text and "Copyright 2026 the harness authors" in text
+
+
+@pytest.fixture(scope="module")
+def source_copy(tmp_path_factory) -> Path:
+    """The source tree without its venv, git data, build output and tests: what a user builds."""
+    target = tmp_path_factory.mktemp("source") / "harness-src"
+    ignored = shutil.ignore_patterns(".venv", ".git", "build", "dist", "*.egg-info", "__pycache__", "tests", "harness-out")
+    shutil.copytree(ROOT, target, ignore=ignored)
+    return target
+
+
+def _install(source: Path, where: Path, *, editable: bool = False) -> tuple[Path, Path]:
+    """A fresh venv at ``where`` that sees this venv's dependencies (a .pth line, which runs no
+    .pth of ours, so not this venv's harness) with ``source`` installed by pip: its python and
+    its site-packages."""
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(where)], check=True)
+    python = where / "bin" / "python"
+    site = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        capture_output=True, text=True, check=True,
+    ).stdout.strip()
+    site = Path(site)
+    Path(site, "_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n", encoding="utf-8")
+    # No build isolation: the test extra brings setuptools; no download.
+    pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps", "--no-build-isolation"]
+    result = subprocess.run([*pip, *(["-e"] if editable else []), str(source)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return python, site
+
+
+def _probe(python: Path, cwd: Path) -> dict:
+    """What the harness installed for ``python`` says of its models (run outside the source)."""
+    result = subprocess.run(
+        [str(python), "-c", _PROBE.format(names=MODELS)], capture_output=True, text=True, cwd=cwd
+    )
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+def _assert_installed_from(probe: dict, folder: Path) -> None:
+    assert Path(probe["package"]) == folder / "__init__.py"
+    assert probe["models"] == {name: str(folder / name) for name in MODELS}
+    # The bodies of each model (world included): 2-3 links for the chain and the pendulum.
+    assert all(count >= 2 for count in probe["bodies"].values()), probe["bodies"]
+
+
+@pytest.fixture(scope="module")
+def wheel(source_copy, tmp_path_factory) -> Path:
+    """The wheel pip builds from `source_copy` (what `pip install .` installs)."""
+    dist = tmp_path_factory.mktemp("dist")
+    result = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(dist), str(source_copy)],
+        capture_output=True, text=True,
+    )
+    assert result.returncode == 0, result.stderr
+    (built,) = dist.glob("harness-*.whl")
+    return built
+
+
+def test_a_built_wheel_ships_the_models_as_harness_models(wheel):
+    with zipfile.ZipFile(wheel) as archive:
+        names = set(archive.namelist())
+    assert {f"harness/models/{name}" for name in [*MODELS, "__init__.py"]} <= names
+    assert {"harness/scenarios/fig2b.toml", "harness/errata.md"} <= names
+    assert not any(name.startswith("models/") for name in names)  # no top-level package "models"
+    assert any(name.endswith(".dist-info/licenses/LICENSE") or name.endswith(".dist-info/LICENSE") for name in names)
+
+
+@pytest.mark.slow  # the install tests take 15-20 s each on 2 busy cores; the wheel's contents above are their fast twin
+def test_an_installed_wheel_loads_the_models_from_site_packages(wheel, tmp_path):
+    python, site = _install(wheel, tmp_path / "venv")
+    _assert_installed_from(_probe(python, tmp_path), site / "harness" / "models")
+
+
+@pytest.mark.slow  # as above; `pip install .` builds and installs that wheel
+def test_plain_pip_install_of_the_tree_loads_the_models_from_site_packages(source_copy, tmp_path):
+    python, site = _install(source_copy, tmp_path / "venv")
+    _assert_installed_from(_probe(python, tmp_path), site / "harness" / "models")
+    version = subprocess.run([str(tmp_path / "venv" / "bin" / "harness"), "--version"], capture_output=True, text=True)
+    assert version.stdout == f"harness {__version__}\n", version.stderr
+
+
+@pytest.mark.slow  # as above; test_every_model_loads_through_the_package_and_compiles is its fast twin
+def test_an_editable_install_loads_the_models_from_the_top_level_folder(source_copy, tmp_path):
+    python, _ = _install(source_copy, tmp_path / "venv", editable=True)
+    _assert_installed_from(_probe(python, tmp_path), source_copy / "models")

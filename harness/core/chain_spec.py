@@ -11,8 +11,9 @@ so that k is the stiffness at rest. The laws and their keys (`LAWS`):
 - ``cubic``: f = z (1 + alpha z^2) with alpha = Lambda L^2 (``Lambda`` [1/m^2], the paper's law;
   Lambda < 0 is a soft spring, monotone only for |Z| < 1/sqrt(3 |Lambda|));
 - ``polynomial``: F = k (Z + a2 Z^2 + a3 Z^3 + ...), keys ``a2`` ... ``a9`` [m^(1-n)];
-- ``expression``: f given as an expression in the dimensionless z = Z / L (key ``f``); sympy
-  derives f' (trusted text only);
+- ``expression``: f given as an expression in the dimensionless z = Z / L (key ``f``), read by
+  a whitelisted walk (`harness.core.expression`: numbers, z, ``+ - * / **`` and smooth
+  functions, never evaluated as Python); sympy derives f';
 - ``user``: f and f' as Python functions numba can compile, by import path (keys ``force``,
   ``slope``: ``"module:function"``), of the dimensionless z.
 
@@ -25,12 +26,17 @@ other list as its general chain (`harness.systems.oscillator.chain`).
 from __future__ import annotations
 
 import dataclasses
+import re
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 from harness.core.errors import ParameterError
-from harness.core.laws import FunctionSpring, LinearSpring, PolynomialSpring
+from harness.core.laws import FunctionSpring, LinearSpring, PolynomialSpring, parse_law
 from harness.core.springs import CubicSpring, SpringLaw
 from harness.core.validation import require_finite, require_positive
+
+if TYPE_CHECKING:
+    import sympy
 
 #: The largest power of a polynomial law (keys a2 ... a9).
 MAX_POWER = 9
@@ -90,6 +96,9 @@ class Spring:
             else:
                 require_finite(f"{self.law} spring {key}", value)
         object.__setattr__(self, "values", tuple(sorted((k, v if k in TEXT_KEYS else float(v)) for k, v in given.items())))
+        if self.law == "expression":
+            # Eager: a formula outside the grammar is refused where the spring is given.
+            self.dimensionless_law()
 
     def value(self, key: str, default: float = 0.0) -> float | str:
         return dict(self.values).get(key, default)
@@ -118,16 +127,20 @@ class Spring:
             return FunctionSpring.from_expression(str(self.value("f")))
         return FunctionSpring.from_import_path(str(self.value("force")), str(self.value("slope")))
 
-    def expression(self) -> str | None:
-        """The dimensionless law f(z) as sympy text, or None for a user law (no symbolic form)."""
+    def expression(self) -> sympy.Expr | None:
+        """The dimensionless law f(z) as a sympy expression in a symbol z, or None for a user law
+        (no symbolic form)."""
+        import sympy
+
+        z = sympy.Symbol("z")
         if self.law == "linear":
-            return "z"
+            return z
         if self.law == "cubic":
-            return f"z*(1 + ({float(self.value('Lambda'))!r})*z**2)"
+            return z * (1 + sympy.Float(float(self.value("Lambda"))) * z**2)
         if self.law == "polynomial":
-            return "z" + "".join(f" + ({float(self.value(f'a{n}'))!r})*z**{n}" for n in range(2, self._degree() + 1))
+            return z + sum(sympy.Float(float(self.value(f"a{n}"))) * z**n for n in range(2, self._degree() + 1))
         if self.law == "expression":
-            return str(self.value("f"))
+            return parse_law(str(self.value("f")))
         return None
 
     def _degree(self) -> int:

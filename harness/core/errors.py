@@ -5,7 +5,30 @@ Bugs raise ordinary exceptions and keep their tracebacks.
 
 
 class HarnessInputError(ValueError):
-    """Base of all user-input errors: the message names the field and its allowed range."""
+    """Base of all user-input errors: the message names the field and its allowed range.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in the words of the layer that raises it: parameter and key names
+        (``max_steps``), never a command-line flag.
+    field : str, optional
+        The parameter or key the error is about, as data (``"max_steps"``, ``"lam"``,
+        ``"springs"``), so that callers can name it in their own terms: the CLI maps it to its
+        flag, a scenario file to its key path. None where no single field is at fault.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
+
+    def __reduce__(self):
+        # Errors cross process boundaries (worker pools): keep the field through pickling.
+        return (_rebuild, (type(self), str(self), self.field))
+
+
+def _rebuild(kind: type[HarnessInputError], message: str, field: str | None) -> HarnessInputError:
+    return kind(message, field=field)
 
 
 class ParameterError(HarnessInputError):

@@ -10,8 +10,10 @@ strictly increasing, on ``monotone_range()``, the interval around 0 where f' > 0
   law) c_i is the spring's stiffness at rest; a_1 != 1 scales it. The range ends at the real roots
   of f' nearest 0; potential and divided differences are closed-form polynomials.
 * `FunctionSpring`: f and f' as Python functions that numba can compile, from an import path
-  (``"module:function"``, `FunctionSpring.from_import_path`) or from an expression in z that
-  sympy parses and differentiates (`FunctionSpring.from_expression`). The range is found by a
+  (``"module:function"``, `FunctionSpring.from_import_path`) or from an expression in z, read
+  by a whitelisted walk (`harness.core.expression`) and differentiated by sympy
+  (`FunctionSpring.from_expression`). A user's slope must be the derivative of its force
+  (checked against a central difference). The range is found by a
   scan up to ``search_bound`` (`FunctionSpring.monotone_range`).
 
 Laws without a closed-form inverse invert by `monotone_inverse`, a bracketed Newton iteration
@@ -31,12 +33,16 @@ import importlib
 import math
 import warnings
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import integrate
 
 from harness.core.errors import ParameterError
 from harness.core.springs import force_range
+
+if TYPE_CHECKING:
+    import sympy
 
 #: The scan of a user law's monotone range: from the search bound down 40 octaves (to 1e-12 of
 #: it), 8 points per octave, then bisection to the first point where f stops increasing.
@@ -320,29 +326,83 @@ def _load(path: str) -> Callable[[float], float]:
     return function
 
 
+#: Sympy functions whose appearance in a law or its first two derivatives means that it is not
+#: smooth at 0 (``sqrt(z**2)`` is ``Abs(z)`` for real z; its derivatives bring sign and DiracDelta).
+_NOT_SMOOTH = ("Abs", "sign", "Piecewise", "DiracDelta", "Heaviside")
+
+
+@functools.lru_cache(maxsize=64)
+def parse_law(expression: str, variable: str = "z") -> sympy.Expr:
+    """The sympy form of a law's text, in a real symbol named ``variable``.
+
+    The text is read by the whitelisted walker `harness.core.expression.parse` (numbers, the
+    variable, pi, E, ``+ - * / **`` and smooth functions), never evaluated as Python.
+    """
+    import sympy
+
+    from harness.core import expression as formulas
+
+    grammar = formulas.Grammar({variable: sympy.Symbol(variable, real=True)}, constants=formulas.CONSTANTS)
+    return formulas.parse(expression, grammar, what=f"spring law expression in {variable}", field="springs")
+
+
 @functools.lru_cache(maxsize=64)
 def _lambdified(expression: str, variable: str) -> tuple[Callable, Callable, Callable]:
-    """(f, f', f'') of ``expression`` in ``variable``, derived by sympy once per expression."""
+    """(f, f', f'') of ``expression`` in ``variable`` (`parse_law`), derived by sympy once per expression."""
     import sympy
 
     z = sympy.Symbol(variable, real=True)
-    try:
-        law = sympy.parse_expr(expression, local_dict={variable: z})
-    except (SyntaxError, TypeError, ValueError, sympy.SympifyError) as error:
-        raise ParameterError(f"spring law expression must be a formula in {variable}, got {expression!r} ({error})") from None
-    if not isinstance(law, sympy.Expr) or law.free_symbols - {z}:
-        extra = sorted(str(s) for s in getattr(law, "free_symbols", set()) - {z})
-        raise ParameterError(f"spring law expression must depend on {variable} only, got {expression!r} (also {extra})")
+    law = parse_law(expression, variable)
     derivatives = [law, sympy.diff(law, z), sympy.diff(law, z, 2)]
+    for derivative in derivatives:
+        found = sorted({type(a).__name__ for a in derivative.atoms(*(getattr(sympy, n) for n in _NOT_SMOOTH))})
+        if found:
+            raise ParameterError(
+                f"spring law {expression!r} must be smooth at 0 (no {', '.join(_NOT_SMOOTH)} in it or its "
+                f"derivatives), got {', '.join(found)} in {sympy.sstr(derivative)}",
+                field="springs",
+            )
+        if derivative.has(sympy.I):
+            raise ParameterError(f"spring law {expression!r} must be real, got {sympy.sstr(derivative)}", field="springs")
     return tuple(sympy.lambdify(z, d, modules="math") for d in derivatives)
 
 
-def _safe(function: Callable[[float], float], z: float) -> float:
-    """function(z) as a float, NaN where it raises (a pole, a domain error)."""
+def _evaluate(function: Callable[[float], float], z: float, *, law: str, role: str) -> float:
+    """function(z) as a float, for the ``role`` ("force", "slope", ...) function of spring law ``law``.
+
+    ArithmeticError and ValueError (a pole, a domain error) propagate. Any other exception of
+    the user's function, or a value that is not a real number, is a `ParameterError` naming the
+    law, the function and what went wrong.
+    """
     try:
-        return float(function(z))
+        value = function(z)
     except (ArithmeticError, ValueError):
-        return math.nan
+        raise
+    except Exception as error:  # noqa: BLE001 - the user's code: any failure is the user's to fix
+        raise ParameterError(
+            f"spring law {law}: its {role} function {_name_of(function)} raised {type(error).__name__}: {error} "
+            f"(at z = {z!r})",
+            field="springs",
+        ) from None
+    if isinstance(value, (complex, np.complexfloating)):
+        raise ParameterError(f"spring law {law} must be real, got {role} {value!r} at z = {z!r}", field="springs")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"spring law {law}: its {role} function {_name_of(function)} must return a float, got {value!r} (at z = {z!r})",
+            field="springs",
+        ) from None
+
+
+def _name_of(function: Callable) -> str:
+    return f"{getattr(function, '__module__', '?')}.{getattr(function, '__qualname__', repr(function))}"
+
+
+#: Where `FunctionSpring` compares a user's slope with a central difference of its force:
+#: these fractions of min(1, |range end|) on each side of 0 (a run's dimensionless elongations
+#: stay below 1; the monotone range keeps the points away from poles).
+SLOPE_CHECK_FRACTIONS = (0.01, 0.1, 0.5, 0.9)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -374,11 +434,61 @@ class FunctionSpring(_InvertedLaw):
     def __post_init__(self) -> None:
         if not (math.isfinite(self.search_bound) and self.search_bound > 0.0):
             raise ParameterError(f"search_bound of spring law {self.name} must be finite and > 0, got {self.search_bound!r}")
-        if _safe(self.force_function, 0.0) != 0.0:
-            raise ParameterError(f"spring law {self.name} must give f(0) = 0, got {_safe(self.force_function, 0.0)!r}")
-        slope0 = _safe(self.slope_function, 0.0)
+        if self._safe("force", 0.0) != 0.0:
+            raise ParameterError(f"spring law {self.name} must give f(0) = 0, got {self._safe('force', 0.0)!r}", field="springs")
+        slope0 = self._safe("slope", 0.0)
         if not slope0 > 0.0:
-            raise ParameterError(f"spring law {self.name} must be strictly increasing at z = 0 (f'(0) > 0), got f'(0) = {slope0!r}")
+            raise ParameterError(
+                f"spring law {self.name} must be strictly increasing at z = 0 (f'(0) > 0), got f'(0) = {slope0!r}", field="springs"
+            )
+        self._check_slope()
+
+    def _call(self, role: str, z: float) -> float:
+        """The ``role`` ("force", "slope", "curvature") function at z (`_evaluate`)."""
+        return _evaluate(getattr(self, f"{role}_function"), z, law=self.name, role=role)
+
+    def _safe(self, role: str, z: float) -> float:
+        """`_call`, NaN where the function raises an arithmetic or domain error (a pole)."""
+        try:
+            return self._call(role, z)
+        except ParameterError:
+            raise
+        except (ArithmeticError, ValueError):
+            return math.nan
+
+    def _check_slope(self) -> None:
+        """Refuse a slope function that is not the derivative of the force function.
+
+        At z = +-`SLOPE_CHECK_FRACTIONS` of min(1, |range end|), f'(z) is compared with the
+        central difference D(h) = (f(z + h) - f(z - h)) / 2h, h = eps^(1/3) |z| (which balances
+        truncation and round-off). D(h) = f' + f^(3) h^2/6 + O(h^4), so |D(2h) - D(h)| is 3 times
+        its truncation error; its round-off is eps (|f(z + h)| + |f(z - h)|) / 2h for f to an ulp.
+        The slope is refused beyond 10 times their sum (f to a few ulp, the estimate an
+        estimate) plus 4 ulp of the slope itself: a wrong slope is off by O(1), the tolerance
+        is ~1e-10 relative.
+        """
+        lo, hi = self.monotone_range()
+        for end in (lo, hi):
+            for fraction in SLOPE_CHECK_FRACTIONS:
+                z = fraction * math.copysign(min(1.0, abs(end)), end)
+                h = _EPS ** (1.0 / 3.0) * abs(z)
+                if h == 0.0:
+                    continue
+                values = [self._safe("force", z + k * h) for k in (-2.0, -1.0, 1.0, 2.0)]
+                slope = self._safe("slope", z)
+                if not all(math.isfinite(v) for v in (*values, slope)):
+                    continue
+                near = (values[2] - values[1]) / (2.0 * h)
+                far = (values[3] - values[0]) / (4.0 * h)
+                round_off = _EPS * (abs(values[1]) + abs(values[2])) / (2.0 * h)
+                tolerance = 10.0 * (abs(far - near) + round_off) + 4.0 * _EPS * abs(slope)
+                if abs(slope - near) > tolerance:
+                    raise ParameterError(
+                        f"spring law {self.name} must give a slope that is the derivative of its force: at "
+                        f"z = {z:.6g} the slope function {_name_of(self.slope_function)} gives {slope!r}, a central "
+                        f"difference of the force function {_name_of(self.force_function)} {near!r} (to {tolerance:.2g})",
+                        field="springs",
+                    )
 
     @classmethod
     def from_import_path(
@@ -397,8 +507,10 @@ class FunctionSpring(_InvertedLaw):
     def from_expression(cls, expression: str, *, variable: str = "z", search_bound: float = DEFAULT_SEARCH_BOUND) -> FunctionSpring:
         """The law f = ``expression`` (e.g. ``"z + 0.3*z**2 + z**3"``), f' and f'' derived by sympy.
 
-        The functions are lambdified over ``math``, so numba compiles them. The expression is
-        evaluated by sympy's parser: give only trusted text.
+        The text is read by a whitelisted walk (`harness.core.expression`), never evaluated:
+        numbers, the variable, pi, E, ``+ - * / **`` and smooth functions; a law that is not
+        smooth (``sqrt(z**2)`` is Abs(z)) or not real is refused. The functions are lambdified
+        over ``math``, so numba compiles them.
         """
         force, slope, curvature = _lambdified(expression, variable)
         return cls(force, slope, curvature, name=expression, search_bound=search_bound, expression=expression)
@@ -408,20 +520,20 @@ class FunctionSpring(_InvertedLaw):
             return (_expression_law, (self.expression, self.search_bound))
         return (FunctionSpring, tuple(getattr(self, field.name) for field in dataclasses.fields(self)))
 
-    def _map(self, function, z):
+    def _map(self, role: str, z):
         if isinstance(z, np.ndarray):
-            return np.frompyfunc(function, 1, 1)(z).astype(float)
-        return float(function(z))
+            return np.frompyfunc(functools.partial(self._call, role), 1, 1)(z).astype(float)
+        return self._call(role, z)
 
     def force(self, z):
-        return self._map(self.force_function, z)
+        return self._map("force", z)
 
     def slope(self, z):
-        return self._map(self.slope_function, z)
+        return self._map("slope", z)
 
     def curvature(self, z):
         if self.curvature_function is not None:
-            return self._map(self.curvature_function, z)
+            return self._map("curvature", z)
         # Central difference: step eps^(1/3) balances truncation (h^2 f'''') and round-off (eps/h).
         h = _EPS ** (1.0 / 3.0) * np.maximum(1.0, np.abs(z))
         return (self.slope(z + h) - self.slope(z - h)) / (2.0 * h)
@@ -435,18 +547,18 @@ class FunctionSpring(_InvertedLaw):
         """int_0^1 f'(b + s (a - b)) ds (f' at a = b)."""
         if a == b:
             return self.slope(a)
-        return _quad_mean(self.slope_function, a, b, max(abs(self.slope(a)), abs(self.slope(b))))
+        return _quad_mean(functools.partial(self._call, "slope"), a, b, max(abs(self.slope(a)), abs(self.slope(b))))
 
     @_elementwise
     def potential_divided_difference(self, a: float, b: float) -> float:
         """int_0^1 f(b + s (a - b)) ds (f at a = b); f monotone, so |f| peaks at an end."""
         if a == b:
             return self.force(a)
-        return _quad_mean(self.force_function, a, b, max(abs(self.force(a)), abs(self.force(b))))
+        return _quad_mean(functools.partial(self._call, "force"), a, b, max(abs(self.force(a)), abs(self.force(b))))
 
     def _increasing_to(self, z: float, previous: float, direction: float) -> bool:
         """f finite and increasing at z, and past the previous value ``previous`` (no pole between)."""
-        f, slope = _safe(self.force_function, z), _safe(self.slope_function, z)
+        f, slope = self._safe("force", z), self._safe("slope", z)
         return math.isfinite(f) and math.isfinite(slope) and slope > 0.0 and direction * (f - previous) > 0.0
 
     def _range_end(self, direction: float) -> float:
@@ -467,7 +579,7 @@ class FunctionSpring(_InvertedLaw):
                     else:
                         bad = middle
                 return good
-            good, previous = float(z), _safe(self.force_function, float(z))
+            good, previous = float(z), self._safe("force", float(z))
         return good
 
     @functools.cached_property
@@ -489,7 +601,7 @@ class FunctionSpring(_InvertedLaw):
     def _odd(self) -> bool:
         lo, hi = self.monotone_range()
         points = np.geomspace(1e-3, 0.9, 16) * min(-lo, hi)
-        return all(_safe(self.force_function, -z) == -_safe(self.force_function, z) for z in points)
+        return all(self._safe("force", -z) == -self._safe("force", z) for z in points)
 
     def is_odd(self) -> bool:
         """f(-z) = -f(z) bit for bit at 16 points across the range (the asymmetric period is exact
@@ -511,10 +623,12 @@ class FunctionSpring(_InvertedLaw):
             dispatcher = function if isinstance(function, numba.core.registry.CPUDispatcher) else numba.njit(function)
             try:
                 dispatcher(0.0)
-            except numba.core.errors.NumbaError as error:
-                first = str(error).strip().splitlines()[0]
+            except Exception as error:  # noqa: BLE001 - numba's errors are not all NumbaError (UnsupportedBytecodeError)
+                first = (str(error).strip().splitlines() or [type(error).__name__])[0]
                 raise ParameterError(
-                    f"spring law {self.name} must be a function numba can compile (nopython), got: {first}"
+                    f"spring law {self.name}: {_name_of(function)} must be a function numba can compile "
+                    f"(nopython), got {type(error).__name__}: {first}",
+                    field="springs",
                 ) from None
             compiled.append(dispatcher)
         return tuple(compiled)

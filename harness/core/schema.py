@@ -1,6 +1,7 @@
 """Building a case from a preset and NAME=VALUE overrides, by one `CaseSchema` per system.
 
-The same rules serve the CLI's ``--set`` and, later, scenario files (oscillator names shown):
+The same rules serve the CLI's ``--set``, the API's ``overrides`` and scenario files'
+``[parameters]`` and ``[initial]`` (oscillator names shown):
 
 - dimensionless names: lam, alpha1, alpha2, l1_fraction;
 - physical names (SI): m, k1, k2, Lambda1, Lambda2, L10, L20; they edit the physical form of
@@ -9,7 +10,8 @@ The same rules serve the CLI's ``--set`` and, later, scenario files (oscillator 
   names of the group left out keep the preset's value if its state is of that kind.
 
 Mixing dimensionless and physical parameter names, or two initial-state groups, is refused:
-there would be no single meaning for the result.
+there would be no single meaning for the result. Errors name the parameters (``field`` is the
+name, or ``"parameters"``, ``"initial"``, ``"springs"`` for a group), never a command-line flag.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ class InitialGroup:
     Attributes
     ----------
     names : tuple of str
-        The ``--set`` names of the group.
+        The parameter names of the group.
     kind : type
         The initial-state dataclass it builds.
     defaults : mapping
@@ -46,7 +48,7 @@ class InitialGroup:
 
 @dataclasses.dataclass(frozen=True)
 class CaseSchema:
-    """What ``--set`` may say about one system's case."""
+    """What overrides (``--set``, ``[parameters]``, ``[initial]``) may say about one system's case."""
 
     system: str
     presets: Mapping[str, Case]
@@ -73,11 +75,13 @@ def parse_assignments(assignments: list[str], schema: CaseSchema) -> dict[str, f
         name, sep, text = item.partition("=")
         name = name.strip()
         if not sep:
-            raise ParameterError(f"--set must be NAME=VALUE, got {item!r}")
+            raise ParameterError(f"an override must be NAME=VALUE, got {item!r}", field="overrides")
         if name not in schema.names:
-            raise ParameterError(f"--set name must be one of {', '.join(schema.names)}, got {name!r}")
+            raise ParameterError(
+                f"parameter or initial-state name must be one of {', '.join(schema.names)}, got {name!r}", field="overrides"
+            )
         if name in values:
-            raise ParameterError(f"--set {name} must be given once, got it twice")
+            raise ParameterError(f"{name} must be given once, got it twice", field=name)
         values[name] = require_finite(name, text.strip())
     return values
 
@@ -92,12 +96,16 @@ def build_case(
     system's general chain (`CaseSchema.chain`); only the body's names (m, g) may join them.
     """
     if preset is not None and preset not in schema.presets:
-        raise ParameterError(f"--preset must be one of {', '.join(schema.presets)}, got {preset!r}")
+        raise ParameterError(f"preset must be one of {', '.join(schema.presets)}, got {preset!r}", field="preset")
     base = schema.presets[preset or schema.default_preset]
     if springs:
         chain_names = [n for n in (*schema.dimensionless_names, *schema.physical_names) if n in overrides and n not in ("m", "g")]
         if chain_names:
-            raise ParameterError(f"--spring must not be given with --set {chain_names[0]}: both describe the springs")
+            raise ParameterError(
+                f"springs and parameter {chain_names[0]} must not both be given: both describe the chain (only the "
+                "body's m may join the springs)",
+                field="springs",
+            )
         if is_paper_chain(springs):
             return build_case(preset, {**overrides, **paper_overrides(springs)}, schema)
         return _chain_case(base, preset, overrides, schema, springs)
@@ -105,13 +113,16 @@ def build_case(
     physical = [n for n in schema.physical_names if n in overrides]
     if dimensionless and physical:
         raise ParameterError(
-            f"--set must use dimensionless ({', '.join(dimensionless)}) or physical "
-            f"({', '.join(physical)}) parameter names, not both"
+            f"parameters must be dimensionless ({', '.join(schema.dimensionless_names)}) or physical "
+            f"({', '.join(schema.physical_names)}), not both, got {', '.join(dimensionless)} and {', '.join(physical)}",
+            field="parameters",
         )
-    if hasattr(base.params, "springs") and [n for n in dimensionless + physical if n != "m"]:
+    chain_edits = [n for n in dimensionless + physical if n != "m"]
+    if hasattr(base.params, "springs") and chain_edits:
         raise ParameterError(
-            f"--set {(dimensionless + physical)[0]} must not edit the chain preset {base.name!r}: give its springs "
-            "with --spring (only the body's m may be set)"
+            f"{chain_edits[0]} must not edit the chain preset {base.name!r}, whose springs are a list: give the "
+            "springs instead (only the body's m may be set)",
+            field=chain_edits[0],
         )
     if physical:
         edited = dataclasses.replace(base.params.to_physical(), **{n: overrides[n] for n in physical})
@@ -119,7 +130,10 @@ def build_case(
     else:
         params = dataclasses.replace(base.params, **{n: overrides[n] for n in dimensionless})
         scales = Scales()
-    initial = _initial_state(schema, base.initial, overrides, scales)
+    if hasattr(base.params, "springs"):
+        initial = _chain_initial_state(schema, base.initial, overrides, scales, f"the chain preset {base.name!r}")
+    else:
+        initial = _initial_state(schema, base.initial, overrides, scales)
     # The outputs are named after the preset asked for, else after the system.
     name = preset or schema.system
     return ScaledCase(dataclasses.replace(base, params=params, initial=initial, name=name), scales)
@@ -130,28 +144,41 @@ def _chain_case(base: Case, preset: str | None, overrides: Mapping[str, float], 
     if schema.chain is None:
         raise ParameterError(
             f"springs of {schema.system} must be two cubic springs (the paper's chain; other laws and N springs "
-            f"are for the oscillator), got {descriptions}"
+            f"are for the oscillator), got {descriptions}",
+            field="springs",
         )
     params, scales = schema.chain(springs, overrides.get("m", 1.0))
-    initial = _initial_state(schema, base.initial, overrides, scales)
+    initial = _chain_initial_state(schema, base.initial, overrides, scales, descriptions)
+    name = preset or schema.system
+    return ScaledCase(Case(params, initial, name), scales)
+
+
+def _chain_initial_state(schema: CaseSchema, base, overrides: Mapping[str, float], scales: Scales, chain: str):
+    """`_initial_state` of a general chain (``chain`` describes it), which takes only the
+    schema's `CaseSchema.chain_initial_groups`."""
+    initial = _initial_state(schema, base, overrides, scales)
     allowed = [schema.initial_groups[key] for key in schema.chain_initial_groups]
     if not any(isinstance(initial, group.kind) for group in allowed):
         names = " or ".join(", ".join(group.names) for group in allowed)
+        given = [n for n in schema.names if n in overrides and n not in schema.dimensionless_names + schema.physical_names]
+        got = ", ".join(given) if given else f"the preset's {', '.join(dataclasses.asdict(base))}"
         raise ParameterError(
             f"initial state of a chain other than the paper's must be {names} (the MSM's amplitudes need its two "
-            f"cubic springs), got {type(initial).__name__} for {descriptions}"
+            f"cubic springs), got {got} for {chain}",
+            field="initial",
         )
-    name = preset or schema.system
-    return ScaledCase(Case(params, initial, name), scales)
+    return initial
 
 
 def _initial_state(schema: CaseSchema, base, overrides: Mapping[str, float], scales: Scales):
     given = [key for key, group in schema.initial_groups.items() if any(n in overrides for n in group.names)]
     if len(given) > 1:
+        names = [n for key in given for n in schema.initial_groups[key].names if n in overrides]
         raise ParameterError(
             "initial state must be one group of "
             + " or ".join(f"({', '.join(g.names)})" for g in schema.initial_groups.values())
-            + f", got names from {' and '.join(given)}"
+            + f", got {', '.join(names)}",
+            field="initial",
         )
     if not given:
         return base

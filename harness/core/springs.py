@@ -408,29 +408,6 @@ class SeriesChain:
         total = sum(parts)
         return tuple(p / total for p in parts)
 
-    def junction_balance(self, x: float) -> tuple[float, float, float]:
-        """(z1, r1, dr1/dx) at total elongation x with massless junctions.
-
-        r1 = dz1/dx = g1/(g1 + g2) with the compliances g_i = 1/(c_i f_i'(z_i)); written for
-        the first junction of a two-spring chain.
-        """
-        _, z = self.split(x)
-        r = self.junction_sensitivities(z)
-        parts = list(zip(self.stiffnesses, self.springs, z, r))
-        g = [1.0 / (c * s.slope(zi)) for c, s, zi, _ in parts]
-        dg = [-s.curvature(zi) * ri / (c * s.slope(zi) ** 2) for c, s, zi, ri in parts]
-        dr1 = (dg[0] * g[1] - g[0] * dg[1]) / (g[0] + g[1]) ** 2
-        return z[0], r[0], dr1
-
-    def junction_frequency(self, elongations, *, mu: float) -> float:
-        """omega_j / omega of a junction of mass mu (body masses) between the first two springs.
-
-        omega_j^2 = (c1 f1'(z1) + c2 f2'(z2)) / mu: the stiffness that holds the junction in
-        place, over its mass. Largest at the turning point, where the elongations are largest.
-        """
-        stiffness = sum(c * s.slope(z) for c, s, z in zip(self.stiffnesses[:2], self.springs[:2], elongations[:2]))
-        return math.sqrt(stiffness / mu)
-
 
 @dataclasses.dataclass(frozen=True)
 class TurningPoint:

@@ -12,9 +12,9 @@ def require_finite(name: str, value: float, error: type[HarnessInputError] = Par
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise error(f"{name} must be a finite real number, got {value!r}") from None
+        raise error(f"{name} must be a finite real number, got {value!r}", field=name) from None
     if not math.isfinite(number):
-        raise error(f"{name} must be a finite real number, got {value!r}")
+        raise error(f"{name} must be a finite real number, got {value!r}", field=name)
     return number
 
 
@@ -37,7 +37,8 @@ def require_run_length(periods: float) -> float:
     if not MIN_PERIODS <= number <= MAX_PERIODS:
         raise OptionError(
             f"periods must be in [{MIN_PERIODS:g}, {MAX_PERIODS:g}] (one period at least: the first-period "
-            f"window), got {periods!r}"
+            f"window), got {periods!r}",
+            field="periods",
         )
     return number
 
@@ -45,19 +46,19 @@ def require_run_length(periods: float) -> float:
 def require_positive(name: str, value: float) -> float:
     number = require_finite(name, value)
     if number <= 0.0:
-        raise ParameterError(f"{name} must be > 0, got {value!r}")
+        raise ParameterError(f"{name} must be > 0, got {value!r}", field=name)
     return number
 
 
 def require_nonnegative(name: str, value: float) -> float:
     number = require_finite(name, value)
     if number < 0.0:
-        raise ParameterError(f"{name} must be >= 0 (hard springs, paper Section 2), got {value!r}")
+        raise ParameterError(f"{name} must be >= 0 (hard springs, paper Section 2), got {value!r}", field=name)
     return number
 
 
 def require_open_unit(name: str, value: float) -> float:
     number = require_finite(name, value)
     if not 0.0 < number < 1.0:
-        raise ParameterError(f"{name} must be in (0, 1), got {value!r}")
+        raise ParameterError(f"{name} must be in (0, 1), got {value!r}", field=name)
     return number

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import os
 import secrets
+import tempfile
 from pathlib import Path
+
+from harness.core.errors import OptionError
 
 
 def write_atomically(path: Path, data: bytes) -> None:
@@ -32,3 +35,30 @@ def write_atomically(path: Path, data: bytes) -> None:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def require_writable_directory(out: str | os.PathLike[str], *, name: str = "out") -> Path:
+    """``out`` as a folder that exists and can be written, or can be created; checked before
+    any work, without creating anything.
+
+    Raises `harness.core.errors.OptionError` (field "out"), its message naming ``name`` (the
+    parameter, or the caller's flag), for an empty name (which would silently mean the current
+    folder), a path under a file, or a folder that cannot be written.
+    """
+    if not os.fspath(out).strip():
+        raise OptionError(f"{name} must not be empty (a folder; . for the current one), got {os.fspath(out)!r}", field="out")
+    out = Path(out)
+    existing = out
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise OptionError(f"{name} must be a folder you can write to, got {str(out)!r} ({str(existing)!r} is a file)", field="out")
+    # Probe by writing: os.access says yes to root even on a read-only file system.
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as error:
+        raise OptionError(
+            f"{name} must be a folder you can write to, got {str(out)!r} ({str(existing)!r}: {error.strerror})", field="out"
+        ) from None
+    return out

@@ -9,31 +9,44 @@ Signals are held to tolerance tubes (`harness.regression.tube`); metrics to rule
 * any other metric (periods, amplitudes) regresses when it leaves ``abs + rel * max(|b|,
   nominal)`` of the baseline, as a signal would.
 
-Several scenarios run on every core (a process pool; workers ignore SIGINT and the parent
-cancels them on Ctrl-C). A scenario that fails to run is reported as such, never as a
-regression.
+A new run that ends before its baseline regresses, and says so once ("the new run ends at
+τ = ..., the baseline at ..."); its signals are compared where both exist.
+
+Several scenarios run on a process pool (`run_all`): workers ignore SIGINT, and on Ctrl-C or
+SIGTERM the parent terminates them at once and lets the interrupt propagate. A scenario that
+fails to run is reported as such, never as a regression; each scenario's outcome is one exit
+status (`outcome_status`) and the worst wins (`exit_status`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import enum
+import inspect
 import math
+import multiprocessing
 import os
 import signal
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from harness.core.errors import OptionError
+from harness.core.toml import shipped_scenarios
 from harness.regression.baseline import Baseline, BaselineError, baseline_path, read_baseline
 from harness.regression.tube import TubeResult, check_signal, tube
 from harness.runs.base import Prepared, Run
-from harness.runs.scenario import Scenario, Tolerances
+from harness.runs.scenario import Scenario, Tolerances, resolve_scenarios
 
 #: Metric names (the middle part of ``source/name[/signal]``) held to the error-metric rule.
 ERROR_METRICS = ("errors", "first_period_errors", "energy_drift")
+#: Exit statuses of one scenario's outcome; across scenarios the largest wins.
+PASS, REGRESSION, BAD_INPUT, COULD_NOT_COMPLETE = 0, 1, 2, 3
+#: Seconds to wait for terminated workers to exit: SIGTERM ends a worker at once (it keeps
+#: the default action), so this bound is only reached by a worker stuck in the kernel.
+TERMINATE_TIMEOUT = 5.0
 
 
 class CheckStatus(enum.Enum):
@@ -62,7 +75,17 @@ class MetricFinding:
 
 @dataclasses.dataclass(frozen=True)
 class ScenarioCheck:
-    """The outcome of one scenario against its baseline."""
+    """The outcome of one scenario against its baseline.
+
+    Attributes
+    ----------
+    ends : (float, float) or None
+        (the new run's end, the baseline's end) in τ when the new run ends first.
+    recording : str or None
+        The ``.check.rrd`` written for a regression.
+    recording_error : str or None
+        Why that recording could not be written (the scenario then could not complete).
+    """
 
     scenario: str
     status: CheckStatus
@@ -72,6 +95,49 @@ class ScenarioCheck:
     baseline_versions: Mapping[str, str] = dataclasses.field(default_factory=dict)
     versions: Mapping[str, str] = dataclasses.field(default_factory=dict)
     error: str | None = None
+    ends: tuple[float, float] | None = None
+    recording: str | None = None
+    recording_error: str | None = None
+
+
+def require_workers(workers: object) -> int:
+    """``workers`` as a whole number >= 1 capped at the cores (more would only queue), None for
+    every core; `OptionError` otherwise."""
+    cores = os.cpu_count() or 1
+    if workers is None:
+        return cores
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise OptionError(f"workers must be a whole number >= 1, got {workers!r}", field="workers")
+    return min(workers, cores)
+
+
+def require_distinct_names(scenarios: Sequence[Scenario]) -> None:
+    """Refuse two scenarios of one name: they would share a baseline file and a recording."""
+    seen: dict[str, str] = {}
+    for scenario in scenarios:
+        if scenario.name in seen:
+            raise OptionError(
+                f"scenarios must have different names (their baseline files), got {scenario.name!r} from both "
+                f"{seen[scenario.name]} and {scenario.source}",
+                field="name",
+            )
+        seen[scenario.name] = scenario.source
+
+
+def resolve(targets: Sequence[str], *, allow_user_laws: bool = False) -> list[Scenario]:
+    """`harness.runs.scenario.resolve_scenarios`, importing a file's user laws only when
+    ``allow_user_laws`` (a scenario file is data; its laws run code)."""
+    if "allow_user_laws" in inspect.signature(resolve_scenarios).parameters:
+        return resolve_scenarios(targets, allow_user_laws=allow_user_laws)
+    return resolve_scenarios(targets)  # until the opt-in lands there (issue 15, "User laws")
+
+
+def remake_command(scenario: Scenario, directory: Path) -> str:
+    """The ``harness baseline`` command that makes ``scenario``'s baseline in ``directory``,
+    naming a shipped preset by its name, not by its path inside the package."""
+    shipped = {path.resolve(): name for name, path in shipped_scenarios().items()}
+    target = shipped.get(Path(scenario.source).resolve(), scenario.source)
+    return f"harness baseline {target} --out {directory}"
 
 
 def _execute(prepared: Prepared) -> Run:
@@ -84,36 +150,69 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def run_all(prepared: Sequence[Prepared], *, workers: int) -> list[Run | BaseException]:
-    """Execute every prepared run, on up to ``workers`` processes; a failure is returned, not raised."""
+def _pool(workers: int) -> ProcessPoolExecutor:
+    """Workers started by ``forkserver`` (MuJoCo and numba hold threads, which ``fork`` would
+    copy in an undefined state), from a server that has imported the runs once."""
+    context = multiprocessing.get_context("forkserver")
+    # Only a server not yet started takes this; one already running has its own imports.
+    context.set_forkserver_preload(["harness.runs.api"])
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_sigint)
+
+
+def _terminate(workers: set[multiprocessing.process.BaseProcess]) -> None:
+    """End ``workers`` now (SIGTERM) and reap them, within `TERMINATE_TIMEOUT` seconds each."""
+    for process in workers:
+        process.terminate()
+    for process in workers:
+        process.join(TERMINATE_TIMEOUT)
+
+
+def run_all(
+    prepared: Sequence[Prepared], *, workers: int, progress: Callable[[], None] | None = None
+) -> list[Run | BaseException]:
+    """Execute every prepared run, on up to ``workers`` processes; a failure is returned, not raised.
+
+    ``progress()`` is called as each run ends. On an interrupt (KeyboardInterrupt, or SIGTERM
+    raised as an exception) the workers are terminated, not waited for, and it propagates.
+    """
+    advance = progress or (lambda: None)
+    outcomes: list[Run | BaseException] = []
     if workers <= 1 or len(prepared) <= 1:
-        outcomes: list[Run | BaseException] = []
         for item in prepared:
             try:
                 outcomes.append(_execute(item))
             except Exception as error:  # a crash of one scenario is its outcome
                 outcomes.append(error)
+            advance()
         return outcomes
-    executor = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+    before = set(multiprocessing.active_children())
+    executor = _pool(min(workers, len(prepared)))
     try:
         futures = [executor.submit(_execute, item) for item in prepared]
-        outcomes = []
+        for future in futures:
+            future.add_done_callback(lambda done: None if done.cancelled() else advance())
         for future in futures:
             try:
                 outcomes.append(future.result())
             except Exception as error:
                 outcomes.append(error)
-        return outcomes
     except BaseException:
         executor.shutdown(wait=False, cancel_futures=True)
+        # The pool's own shutdown waits for the running scenarios (a minute, for a long one).
+        _terminate(set(multiprocessing.active_children()) - before)
         raise
-    finally:
-        executor.shutdown(wait=True)
+    executor.shutdown(wait=True)
+    return outcomes
+
+
+def covered(run: Run, tau: np.ndarray) -> np.ndarray:
+    """Where on the baseline's times ``tau`` the new run has values (it may end first)."""
+    return tau <= run.prepared.t_end * (1 + 1e-12)
 
 
 def new_signals(run: Run, tau: np.ndarray, keys) -> dict[str, np.ndarray]:
     """The run's signals at the baseline's times; NaN past the run's end (it got shorter)."""
-    inside = tau <= run.prepared.t_end * (1 + 1e-12)
+    inside = covered(run, tau)
     values = {}
     evaluated = {source: solution.evaluate(tau[inside]) for source, solution in run.solutions.items()}
     for key in keys:
@@ -159,13 +258,15 @@ def compare_run(scenario: Scenario, baseline: Baseline, run: Run) -> ScenarioChe
     from harness.core.version import library_versions
 
     signals = new_signals(run, baseline.tau, baseline.signals)
+    compared = covered(run, baseline.tau)
+    ends = None if compared.all() else (float(run.prepared.t_end), float(baseline.tau[-1]))
     failures = []
     for key in sorted(baseline.signals):
-        result = check_signal(baseline.tau, baseline.signals[key], signals[key], scenario.tolerances)
+        result = check_signal(baseline.tau, baseline.signals[key], signals[key], scenario.tolerances, compared=compared)
         if not result.passed:
             failures.append(SignalFailure(key, result))
     regressions, improvements = compare_metrics(baseline.metrics, run.flat_metrics(), scenario.tolerances)
-    status = CheckStatus.REGRESSED if failures or regressions else CheckStatus.PASSED
+    status = CheckStatus.REGRESSED if failures or regressions or ends else CheckStatus.PASSED
     return ScenarioCheck(
         scenario.name,
         status,
@@ -174,20 +275,30 @@ def compare_run(scenario: Scenario, baseline: Baseline, run: Run) -> ScenarioChe
         tuple(improvements),
         dict(baseline.versions),
         library_versions(),
+        ends=ends,
     )
 
 
 def load_baselines(scenarios: Sequence[Scenario], directory: Path) -> list[Baseline]:
-    """Each scenario's baseline; `BaselineError` if one is missing, corrupt or stale."""
+    """Each scenario's verified baseline in the folder ``directory``; `BaselineError` if one is
+    missing, corrupt, made by an older harness or made from another scenario."""
+    if directory.is_file():
+        raise BaselineError(
+            f"baselines must be the folder of the golden files (<scenario name>.npz), got the file {directory}: "
+            f"give its folder {directory.parent}",
+            field="baselines",
+        )
     baselines = []
     for scenario in scenarios:
         path = baseline_path(directory, scenario)
-        baseline = read_baseline(path)
+        remake = remake_command(scenario, directory)
+        baseline = read_baseline(path, remake=remake)
         if baseline.scenario_hash != scenario.hash:
             raise BaselineError(
-                f"{path}: stale baseline: made from scenario hash {baseline.scenario_hash[:12]}, but "
-                f"{scenario.source} now hashes to {scenario.hash[:12]}; re-baseline with "
-                f"harness baseline {scenario.source} --out {directory}"
+                f"{path}: baseline made from another scenario: its scenario hashes to {baseline.scenario_hash[:12]}, "
+                f"{scenario.source} to {scenario.hash[:12]} (the scenario changed since, or another one has its "
+                f"name); re-run {remake}",
+                field="baselines",
             )
         baselines.append(baseline)
     return baselines
@@ -199,25 +310,62 @@ def check_scenarios(
     baselines: Sequence[Baseline],
     *,
     workers: int | None = None,
+    progress: Callable[[], None] | None = None,
 ) -> list[tuple[ScenarioCheck, Run | None]]:
     """Run the prepared scenarios (on ``workers`` processes, default every core) and check each."""
-    workers = workers or os.cpu_count() or 1
-    outcomes = run_all(prepared, workers=min(workers, len(prepared)))
+    workers = require_workers(workers)
+    outcomes = run_all(prepared, workers=min(workers, len(prepared)), progress=progress)
     results: list[tuple[ScenarioCheck, Run | None]] = []
     for scenario, baseline, outcome in zip(scenarios, baselines, outcomes):
         if isinstance(outcome, BaseException):
-            message = f"{type(outcome).__name__}: {outcome}".splitlines()[0]
-            results.append((ScenarioCheck(scenario.name, CheckStatus.FAILED_TO_RUN, error=message), None))
+            results.append((ScenarioCheck(scenario.name, CheckStatus.FAILED_TO_RUN, error=failure_line(outcome)), None))
         else:
             results.append((compare_run(scenario, baseline, outcome), outcome))
     return results
 
 
+def failure_line(error: BaseException) -> str:
+    """An exception as one line: its type and the first line of its message."""
+    text = str(error)
+    return f"{type(error).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+
+
+def outcome_status(check: ScenarioCheck) -> int:
+    """One scenario's exit status: 3 it could not complete (its run, or its recording), 1 it
+    regressed, 0 it passed. A crash never reads as a regression."""
+    if check.status is CheckStatus.FAILED_TO_RUN or check.recording_error:
+        return COULD_NOT_COMPLETE
+    return REGRESSION if check.status is CheckStatus.REGRESSED else PASS
+
+
 def exit_status(checks: Sequence[ScenarioCheck]) -> int:
-    """0 pass, 1 a regression, 3 a scenario failed to run (a crash never reads as a regression)."""
-    if any(c.status is CheckStatus.FAILED_TO_RUN for c in checks):
-        return 3
-    return 1 if any(c.status is CheckStatus.REGRESSED for c in checks) else 0
+    """The worst of the scenarios' `outcome_status` (3 > 1 > 0; 0 for none)."""
+    return max((outcome_status(check) for check in checks), default=PASS)
+
+
+def record_regression(
+    scenario: Scenario, baseline: Baseline, check: ScenarioCheck, run: Run, out: Path
+) -> ScenarioCheck:
+    """Write ``<out>/<name>.check.rrd`` of a regressed check and return the check with its
+    path, or with why it could not be written (a full disk, a read-only folder).
+
+    The failing signals are drawn in their tubes; a regression in metrics alone draws every
+    signal (each inside its tube), with the report beside them. The file is written through a
+    unique temporary file and renamed: of two checks writing it at once, the last rename wins
+    and neither leaves a half-written file.
+    """
+    from harness.outputs.recording import write_tube_recording
+
+    path = out / f"{scenario.name}.check.rrd"
+    keys = [failure.key for failure in check.signals] or sorted(baseline.signals)
+    series = {key: tube_series(scenario, baseline, run, key) for key in keys}
+    report = "\n".join(["# check", "", *(f"    {line}" for line in report_lines([check]))])
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        write_tube_recording(path, title=f"check {scenario.name}", tau=baseline.tau, series=series, summary_markdown=report)
+    except OSError as error:
+        return dataclasses.replace(check, recording_error=f"cannot write {path}: {error.strerror or error}")
+    return dataclasses.replace(check, recording=str(path))
 
 
 def tube_series(scenario: Scenario, baseline: Baseline, run: Run, key: str) -> dict[str, np.ndarray]:
@@ -247,12 +395,15 @@ def to_json(checks: Sequence[ScenarioCheck]) -> list[dict]:
 
 
 def report_lines(checks: Sequence[ScenarioCheck]) -> list[str]:
-    """A table of what failed, where (signal, tau) and by how much; improvements with a hint."""
+    """A table of what failed, where (signal, tau) and by how much; improvements with a hint;
+    where each regression's recording went."""
     lines = []
     for check in checks:
         lines.append(f"{check.scenario}: {check.status.value}")
         if check.error:
             lines.append(f"  failed to run: {check.error}")
+        if check.ends:
+            lines.append(f"  the new run ends at τ = {check.ends[0]:.6g}, the baseline at {check.ends[1]:.6g}")
         if check.signals:
             lines.append(f"  {'signal':<20} {'outside':>8} {'worst tau':>12} {'excess':>12} {'new':>14} {'baseline':>14}")
         for failure in check.signals:
@@ -269,4 +420,8 @@ def report_lines(checks: Sequence[ScenarioCheck]) -> list[str]:
             )
         if check.versions and check.baseline_versions and dict(check.versions) != dict(check.baseline_versions):
             lines.append(f"  versions: baseline {dict(check.baseline_versions)}, now {dict(check.versions)}")
+        if check.recording:
+            lines.append(f"  recording: {check.recording} (harness view {check.recording})")
+        if check.recording_error:
+            lines.append(f"  recording not written: {check.recording_error}")
     return lines

@@ -55,11 +55,24 @@ def tube(tau: np.ndarray, baseline: np.ndarray, tolerances: Tolerances) -> tuple
     return low - tolerance, high + tolerance
 
 
-def check_signal(tau: np.ndarray, baseline: np.ndarray, new: np.ndarray, tolerances: Tolerances) -> TubeResult:
-    """Whether ``new`` stays in the tube of ``baseline`` (both on ``tau``), and where it leaves."""
+def check_signal(
+    tau: np.ndarray,
+    baseline: np.ndarray,
+    new: np.ndarray,
+    tolerances: Tolerances,
+    *,
+    compared: np.ndarray | None = None,
+) -> TubeResult:
+    """Whether ``new`` stays in the tube of ``baseline`` (both on ``tau``), and where it leaves.
+
+    ``compared`` (boolean, on ``tau``) limits the check to where the new run has values, e.g.
+    when it ends first; elsewhere a NaN in ``new`` is outside any tube.
+    """
     low, high = tube(tau, baseline, tolerances)
     excess = np.maximum(low - new, new - high)
     excess = np.where(np.isnan(new), np.inf, excess)
+    if compared is not None:
+        excess = np.where(compared, excess, -np.inf)
     outside = excess > 0.0
     if not outside.any():
         return TubeResult(True, 0, None, 0.0, None, None)

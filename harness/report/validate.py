@@ -21,9 +21,8 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from harness.core.errors import OptionError
 from harness.core.version import __version__, library_versions
-from harness.outputs.files import write_atomically
+from harness.outputs.files import require_writable_directory, write_atomically
 from harness.report.section import Context, Goal, Section, Table
 from harness.studies.sweep import local_pool, require_jobs
 
@@ -184,12 +183,10 @@ def _staging(out: Path) -> Iterator[Path]:
         shutil.rmtree(staging, ignore_errors=True)
 
 
-def check_out(out: Path) -> Path:
-    """``out`` as a folder that is, or can be, created; `OptionError` otherwise."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise OptionError(f"--out must be a folder, got the file {str(out)!r}")
-    return out
+def check_out(out: str | Path) -> Path:
+    """``out`` as a folder that is, or can be, created and written; `OptionError` otherwise
+    (`harness.outputs.files.require_writable_directory`)."""
+    return require_writable_directory(out)
 
 
 def validate(

@@ -23,10 +23,12 @@ class Runner:
     Attributes
     ----------
     system : System
-    choices : mapping of str to enum type
-        The system's own run options beyond the shared ones (periods, MuJoCo), each an enum.
+    choices : mapping of str to enum member
+        The system's own run options beyond the shared ones (periods, MuJoCo), each an enum:
+        its default member (the choice's type is the member's).
     make_options : callable
-        (periods, MujocoOptions, msm=bool, **choices) -> the system's options dataclass.
+        (periods, MujocoOptions, msm=bool, **choices) -> the system's options dataclass; every
+        choice is given.
     prepare : callable
         (ScaledCase, options) -> prepared run; raises `harness.core.errors.HarnessInputError`.
     execute : callable
@@ -36,7 +38,7 @@ class Runner:
     """
 
     system: System
-    choices: Mapping[str, type[enum.Enum]]
+    choices: Mapping[str, enum.Enum]
     make_options: Callable[..., Any]
     prepare: Callable[[ScaledCase, Any], Prepared]
     execute: Callable[[Any], Run]
@@ -46,8 +48,8 @@ class Runner:
 RUNNERS: Mapping[str, Runner] = {
     OSCILLATOR.name: Runner(
         system=OSCILLATOR,
-        choices={"msm_order": MsmOrder},
-        make_options=lambda periods, mujoco, msm=True, msm_order=MsmOrder.SECOND: oscillator.OscillatorOptions(
+        choices={"msm_order": MsmOrder.SECOND},
+        make_options=lambda periods, mujoco, *, msm, msm_order: oscillator.OscillatorOptions(
             periods=periods, msm_order=msm_order, mujoco=mujoco, msm=msm
         ),
         prepare=oscillator.prepare,
@@ -56,8 +58,8 @@ RUNNERS: Mapping[str, Runner] = {
     ),
     PENDULUM.name: Runner(
         system=PENDULUM,
-        choices={"variant": Variant},
-        make_options=lambda periods, mujoco, msm=True, variant=Variant.PRINTED: pendulum.PendulumOptions(
+        choices={"variant": Variant.PRINTED},
+        make_options=lambda periods, mujoco, *, msm, variant: pendulum.PendulumOptions(
             periods=periods, variant=variant, mujoco=mujoco, msm=msm
         ),
         prepare=pendulum.prepare,

@@ -5,9 +5,9 @@ A scenario (``format_version = 1``)::
     format_version = 1
     system = "oscillator"            # or "pendulum"
     preset = "fig2b"                 # optional: the case the file edits (default: the system's)
-    name = "stiff"                   # optional: the output name (default: the file's stem)
+    name = "stiff"                   # optional: the output name (default: the file's stem, made safe)
 
-    [parameters]                     # the --set parameter names, dimensionless (lam, alpha1,
+    [parameters]                     # the schema's parameter names, dimensionless (lam, alpha1,
     lam = 0.1                        # alpha2, l1_fraction; w) or physical (m, k1, ..., g), not both
 
     [[springs]]                      # or the physical form: the springs as a list, wall (pivot)
@@ -23,7 +23,7 @@ A scenario (``format_version = 1``)::
     [body]                           # with [[springs]]: the body's mass m [kg] (default 1);
     m = 1.0                          # the pendulum's gravity g [m/s^2]
 
-    [initial]                        # one initial-state group of --set: b0, psi0 | z0, v0 | Z0, V0
+    [initial]                        # one initial-state group: b0, psi0 | z0, v0 | Z0, V0
     b0 = 0.5                         # (pendulum: a10, a20, psi10, psi20 | z0, v0, phi0, omega0)
 
     [run]                            # all optional, as the command-line options
@@ -44,28 +44,57 @@ A scenario (``format_version = 1``)::
     metric_factor = 2.0
     metric_floor = 1e-12
 
-`Scenario.hash` covers the canonical physics and run options as written (not the comments,
-the formatting, the name or the tolerances), so loosening a tolerance needs no new baseline.
+Output names: a file without ``name`` is named after its stem, made a plain file name by one rule
+(`output_name_of`: accents folded to ASCII, any other character outside ``[A-Za-z0-9_.+-]``
+replaced by ``_``), so ``my rig.toml`` runs as ``my_rig``. A ``name`` given in the file must
+already be a plain file name.
+
+User laws: a ``[[springs]]`` entry with ``law = "user"`` names Python code, imported when the
+case is built. A scenario file is data, so such a file is refused (before anything is imported)
+unless the caller opts in with ``allow_user_laws``.
+
+Relative paths (``compare_with``) are found in the scenario file's folder, however the file is
+loaded (`load_scenario`, `resolve_scenarios`, `prepare_scenario`, `harness.runs.api.prepare`).
+
+`Scenario.hash` (version `HASH_VERSION` = 2) is a SHA-256 over the file's resolved, typed
+values: the system and its preset (the default one where none is named); the parameter and
+initial-state values as floats, less those equal to what the case has without them (the
+preset's dimensionless parameters and initial state, a chain's unit mass); the springs, always,
+with their typed keys and resolved rest lengths; and the ``[run]`` options as the run takes them
+(numbers as floats, max_steps an integer, choices as their enum values, sources in their order,
+compare_with as written), less those equal to their defaults. So ``periods = 2`` and ``2.0``,
+or ``mu = 1e-4`` written out and left out, hash alike. Comments, formatting, the name and the
+tolerances are not part of it, so loosening a tolerance needs no new baseline; nor are the
+values a caller adds (``--set``): in `harness check` they are a model change, which reads as a
+regression, not as a stale baseline.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import enum
 import hashlib
 import json
 import math
+import os
 import re
+import unicodedata
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from harness.core.chain_spec import LAWS, TEXT_KEYS, Spring, spring_of
+from harness.core.chain_spec import LAWS, TEXT_KEYS, Spring, is_paper_chain, paper_overrides, rest_lengths, spring_of
 from harness.core.errors import HarnessInputError, ScenarioError
+from harness.core.schema import CaseSchema, build_case
 from harness.core.toml import read_toml, shipped_scenarios
+from harness.runs.api import RUN_DEFAULTS, SOURCES, choice, prepare_case, with_msm
 from harness.runs.base import Prepared
-from harness.runs.registry import RUNNERS
+from harness.runs.registry import RUNNERS, Runner
+from harness.solvers.mujoco.options import Integrator
 
 FORMAT_VERSION = 1
+#: The definition of `Scenario.hash` (module docstring); baselines store it and refuse others.
+HASH_VERSION = 2
 #: An output name: a plain file name, never a path.
 OUTPUT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
 #: ``[run]`` keys shared by every system, with their types; each system adds its choices.
@@ -78,6 +107,8 @@ RUN_KEYS: Mapping[str, tuple[type, ...]] = {
     "sources": (list,),
     "compare_with": (str,),
 }
+#: How a message names the types a key takes.
+TYPE_WORDS: Mapping[tuple[type, ...], str] = {(int, float): "a number", (int,): "an integer", (str,): "text", (list,): "a list"}
 #: ``[tolerances]`` keys and their allowed ranges (lower bound, inclusive or not).
 TOLERANCE_KEYS: Mapping[str, tuple[float, bool]] = {
     "abs": (0.0, True),
@@ -88,6 +119,8 @@ TOLERANCE_KEYS: Mapping[str, tuple[float, bool]] = {
     "metric_floor": (0.0, True),
 }
 TOP_KEYS = ("format_version", "system", "preset", "name", "parameters", "springs", "body", "initial", "run", "tolerances")
+#: How to opt in to the user laws a scenario file names (`parse_scenario`), in every caller's words.
+USER_LAW_OPT_IN = "pass allow_user_laws (the CLI's --allow-user-laws, the pytest ini option harness_allow_user_laws)"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,15 +162,15 @@ class Scenario:
     preset : str or None
         The case it edits (None: the system's default preset).
     overrides : mapping of str to float
-        Parameter and initial-state values, by their --set names.
+        Parameter and initial-state values, by their schema names (`harness.core.schema`).
     springs : tuple of Spring
         The ``[[springs]]`` list, physical (empty: the preset's or ``[parameters]``' chain).
     options : mapping
         Keyword arguments of `harness.runs.api.prepare` (periods, mu, integrator, dt, max_steps,
-        and the system's choice).
+        sources, compare_with resolved against the file's folder, and the system's choice).
     tolerances : Tolerances
     hash : str
-        SHA-256 of the canonical physics and run options as written.
+        SHA-256 of the file's resolved, typed values (module docstring), version `HASH_VERSION`.
     """
 
     source: str
@@ -150,34 +183,73 @@ class Scenario:
     tolerances: Tolerances
     hash: str
 
-    def prepare(self, extra: Mapping[str, float] | None = None) -> Prepared:
-        """`harness.runs.api.prepare` of the scenario, ``extra`` overriding its values (as --set).
+    def prepare(self, extra: Mapping[str, float] | None = None, **options: object) -> Prepared:
+        """`harness.runs.api.prepare` of the scenario: ``extra`` (parameter and initial-state
+        values, as ``--set``) edits its case, ``options`` (run options) replace its ``[run]``.
 
-        Range errors raised there are reported with the file and the key path.
+        ``extra`` edits the file's case as it edits a preset: an initial-state group replaces the
+        file's group (names of the file's own group merge with it); physical names edit the
+        physical form of a file given in dimensionless names, which is converted back. Errors
+        about the file's values name the file and the key path (``error.field``).
         """
-        from harness.runs.api import prepare
-
-        overrides = {**self.overrides, **(extra or {})}
+        runner = RUNNERS[self.system]
+        extra = dict(extra or {})
         try:
-            prepared = prepare(self.preset or self.system, overrides=overrides, springs=self.springs, **self.options)
+            values, springs = self._edited(extra, runner.system.schema)
+            scaled = build_case(self.preset, values, runner.system.schema, springs)
+            prepared = prepare_case(runner, scaled, **{**self.options, **options})
         except ScenarioError:
             raise
         except HarnessInputError as error:
-            raise ScenarioError(f"{self.source}: {self._key_path(str(error))}{error}") from None
+            where = "" if error.field in extra or error.field in options else self._key_path(error.field)
+            raise ScenarioError(f"{self.source}: {where}{error}", field=error.field) from None
         # The outputs are named after the scenario.
         case = dataclasses.replace(prepared.scaled.case, name=self.name)
         return dataclasses.replace(prepared, scaled=dataclasses.replace(prepared.scaled, case=case))
 
-    def _key_path(self, message: str) -> str:
-        field = message.split(" ", 1)[0].replace("-", "_")
-        for section, keys in (("parameters", self.overrides), ("run", self.options)):
-            if field in keys:
-                return f"{section}.{field}: "
+    def _edited(self, extra: Mapping[str, float], schema: CaseSchema) -> tuple[dict[str, float], tuple[Spring, ...]]:
+        """The file's values and springs with ``extra`` applied (`prepare`)."""
+        values, springs = dict(self.overrides), self.springs
+        groups = [group.names for group in schema.initial_groups.values()]
+        extra_groups = [names for names in groups if any(n in extra for n in names)]
+        if extra_groups and extra_groups != [names for names in groups if any(n in values for n in names)]:
+            # Another initial-state group replaces the file's, as it replaces a preset's.
+            values = {n: v for n, v in values.items() if not any(n in names for names in groups)}
+        dimensionless = [n for n in extra if n in schema.dimensionless_names]
+        physical = [n for n in extra if n in schema.physical_names]
+        given_physical = [n for n in values if n in schema.physical_names] + (["springs"] if springs else [])
+        if dimensionless and given_physical:
+            raise ScenarioError(
+                f"{self.source}: {dimensionless[0]} must not edit a scenario given in physical terms "
+                f"({', '.join(given_physical)}): a dimensionless value leaves its physical form undefined; give "
+                f"physical names ({', '.join(schema.physical_names)})",
+                field=dimensionless[0],
+            )
+        if physical and springs and is_paper_chain(springs):
+            # The paper's two cubic springs are its physical names (k1, Lambda1, L10, ...).
+            values, springs = {**paper_overrides(springs), **values}, ()
+        given_dimensionless = {n: v for n, v in values.items() if n in schema.dimensionless_names}
+        if physical and given_dimensionless:
+            # The exact map: the physical form of the file's case, edited, is converted back.
+            form = build_case(self.preset, given_dimensionless, schema).physical
+            values = {n: v for n, v in values.items() if n not in given_dimensionless}
+            values.update({n: float(getattr(form, n)) for n in schema.physical_names})
+        return {**values, **extra}, springs
+
+    def _key_path(self, field: str | None) -> str:
+        """``section.key: `` of a field the file gives, else nothing."""
+        schema = RUNNERS[self.system].system.schema
+        if field in self.overrides:
+            if any(field in group.names for group in schema.initial_groups.values()):
+                return f"initial.{field}: "
+            return f"{'body' if self.springs else 'parameters'}.{field}: "
+        if field in self.options:
+            return f"run.{field}: "
         return ""
 
 
 def _fail(source: str, path: str, message: str) -> ScenarioError:
-    return ScenarioError(f"{source}: {path} {message}")
+    return ScenarioError(f"{source}: {path} {message}", field=path)
 
 
 def _check_keys(source: str, section: str, table: Mapping, allowed: Sequence[str]) -> None:
@@ -186,7 +258,9 @@ def _check_keys(source: str, section: str, table: Mapping, allowed: Sequence[str
             near = difflib.get_close_matches(key, list(allowed), n=1)
             hint = f" (did you mean {section + '.' if section else ''}{near[0]}?)" if near else ""
             where = f"{section}.{key}" if section else key
-            raise ScenarioError(f"{source}: {where} is not a key of a scenario{hint}; the keys are {', '.join(allowed)}")
+            raise ScenarioError(
+                f"{source}: {where} is not a key of a scenario{hint}; the keys are {', '.join(allowed)}", field=where
+            )
 
 
 def _table(source: str, document: Mapping, key: str) -> Mapping:
@@ -204,10 +278,14 @@ def _number(source: str, path: str, value: object) -> float:
     return float(value)
 
 
-def _springs(source: str, document: Mapping) -> tuple[Spring, ...]:
-    springs = document.get("springs", [])
+def _springs(source: str, document: Mapping, *, allow_user_laws: bool) -> tuple[Spring, ...]:
+    if "springs" not in document:
+        return ()
+    springs = document["springs"]
     if not isinstance(springs, list) or not all(isinstance(s, dict) for s in springs):
         raise _fail(source, "springs", "must be an array of tables ([[springs]])")
+    if not springs:
+        raise _fail(source, "springs", "must list at least one spring ([[springs]] tables), got an empty list")
     parsed = []
     for index, spring in enumerate(springs, start=1):
         where = f"springs[{index}]"
@@ -215,6 +293,16 @@ def _springs(source: str, document: Mapping) -> tuple[Spring, ...]:
         if law not in LAWS:
             raise _fail(source, f"{where}.law", f"must be one of {', '.join(LAWS)}, got {law!r}")
         _check_keys(source, where, spring, ("law", "k", "L0", *LAWS[law]))
+        if law == "user" and not allow_user_laws:
+            # A file is data: the code it names is imported only on request, and nothing before.
+            key = next((key for key in ("force", "slope") if key in spring), "law")
+            raise _fail(
+                source,
+                f"{where}.{key}",
+                f"names Python code to import (a user law), and a scenario file is data: to import it, {USER_LAW_OPT_IN}",
+            )
+        if "k" not in spring:
+            raise _fail(source, f"{where}.k", "must be given (the stiffness at rest, N/m)")
         fields = {
             key: value if key in TEXT_KEYS else _number(source, f"{where}.{key}", value)
             for key, value in spring.items()
@@ -223,16 +311,113 @@ def _springs(source: str, document: Mapping) -> tuple[Spring, ...]:
         try:
             parsed.append(spring_of(law, fields, where=where))
         except HarnessInputError as error:
-            raise ScenarioError(f"{source}: {where}: {error}") from None
+            raise ScenarioError(f"{source}: {where}: {error}", field=where) from None
     return tuple(parsed)
 
 
-def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scenario:
-    """A `Scenario` from a TOML document; `ScenarioError` naming ``source`` and the key path."""
+def output_name_of(stem: str) -> str:
+    """A safe output name for a file's stem (the default name of a scenario without ``name``).
+
+    The rule: accents are folded to ASCII (NFKD, combining marks dropped), every other
+    character outside ``[A-Za-z0-9_.+-]`` becomes ``_``, a leading ``.``, ``+`` or ``-`` gets a
+    ``_`` before it, and an empty result is ``scenario``: ``my rig`` -> ``my_rig``,
+    ``späß`` -> ``spa_``.
+    """
+    folded = "".join(c for c in unicodedata.normalize("NFKD", stem) if not unicodedata.combining(c))
+    name = re.sub(r"[^A-Za-z0-9_.+-]", "_", folded)
+    if not name:
+        return "scenario"
+    return name if OUTPUT_NAME.match(name) else f"_{name}"
+
+
+def _run_options(source: str, run: Mapping, runner: Runner, folder: Path | None) -> tuple[dict, dict]:
+    """(``prepare`` keywords, their typed values for the hash) of a ``[run]`` table."""
+    options: dict[str, object] = {}
+    typed: dict[str, object] = {}
+    for key, value in run.items():
+        types = RUN_KEYS.get(key, (str,))
+        if isinstance(value, bool) or not isinstance(value, types):
+            raise _fail(source, f"run.{key}", f"must be {TYPE_WORDS[types]}, got {value!r} ({type(value).__name__})")
+        try:
+            typed_value = _typed(runner, key, value)
+        except HarnessInputError as error:
+            raise ScenarioError(f"{source}: run.{key}: {error}", field=f"run.{key}") from None
+        options[key] = value
+        if typed_value != _typed(runner, key, RUN_DEFAULTS.get(key, runner.choices.get(key))):
+            typed[key] = typed_value
+    if "compare_with" in options and folder is not None:
+        # A data file named in a scenario is found beside the scenario (an absolute path stays).
+        options["compare_with"] = str(folder / str(options["compare_with"]))
+    return options, typed
+
+
+def _typed(runner: Runner, key: str, value: object) -> object:
+    """A ``[run]`` value as the run takes it: choices as their enum values, sources in their
+    order, numbers as floats (max_steps an integer); compare_with as written."""
+    if key == "integrator":
+        return choice(key, Integrator, value).value
+    if key in runner.choices:
+        return choice(key, type(runner.choices[key]), value).value
+    if key == "sources":
+        with_msm(value)
+        return [source for source in SOURCES if source in value]
+    if key == "max_steps":
+        return int(value)
+    if value is None or key == "compare_with":
+        return value
+    return float(value)
+
+
+def _hash(system: str, preset: str, values: Mapping[str, float], springs: Sequence[Spring], run: Mapping) -> str:
+    """SHA-256 (version `HASH_VERSION`) of a scenario's resolved, typed values (module docstring)."""
+    resolved = [
+        {**dataclasses.asdict(spring), "L0": length} for spring, length in zip(springs, rest_lengths(springs) if springs else ())
+    ]
+    canonical = {"hash_version": HASH_VERSION, "system": system, "preset": preset, "values": values, "springs": resolved, "run": run}
+    return hashlib.sha256(json.dumps(canonical, sort_keys=True).encode()).hexdigest()
+
+
+def _without_defaults(schema: CaseSchema, preset: str, values: Mapping[str, float], springs: Sequence[Spring]) -> dict:
+    """``values`` less those that equal what the case has without them: the preset's
+    dimensionless parameters and its initial state's own names, and a chain's unit mass."""
+    base = schema.presets[preset]
+    defaults: dict[str, float] = {}
+    if springs:
+        defaults["m"] = 1.0
+    elif not hasattr(base.params, "springs"):
+        defaults.update({n: getattr(base.params, n) for n in schema.dimensionless_names if hasattr(base.params, n)})
+    for group in schema.initial_groups.values():
+        if group.to_fields is None and isinstance(base.initial, group.kind):
+            defaults.update({n: getattr(base.initial, n) for n in group.names})
+    return {n: v for n, v in values.items() if n not in defaults or defaults[n] != v}
+
+
+def parse_scenario(
+    document: Mapping, source: str, *, default_name: str, folder: Path | None = None, allow_user_laws: bool = False
+) -> Scenario:
+    """A `Scenario` from a TOML document; `ScenarioError` naming ``source`` and the key path.
+
+    Parameters
+    ----------
+    document : mapping
+        The TOML document.
+    source : str
+        The file it came from, for messages.
+    default_name : str
+        The file's stem: the output name, made safe (`output_name_of`), where the file sets no
+        ``name``.
+    folder : Path or None
+        The folder relative paths in the file (``compare_with``) are found in: the file's.
+        None leaves them relative to the current folder.
+    allow_user_laws : bool
+        Whether a ``[[springs]]`` entry may name a user law (``law = "user"``): Python code,
+        imported when the case is built. Without it such a file is refused here, before
+        anything is imported.
+    """
     _check_keys(source, "", document, TOP_KEYS)
     version = document.get("format_version")
-    if version != FORMAT_VERSION:
-        raise _fail(source, "format_version", f"must be {FORMAT_VERSION}, got {version!r}")
+    if isinstance(version, bool) or version != FORMAT_VERSION:
+        raise _fail(source, "format_version", f"must be the integer {FORMAT_VERSION}, got {version!r}")
     system = document.get("system")
     if system not in RUNNERS:
         raise _fail(source, "system", f"must be one of {', '.join(RUNNERS)}, got {system!r}")
@@ -241,9 +426,12 @@ def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scen
     preset = document.get("preset")
     if preset is not None and preset not in schema.presets:
         raise _fail(source, "preset", f"must be one of {', '.join(schema.presets)}, got {preset!r}")
-    name = document.get("name", default_name)
-    if not isinstance(name, str) or not OUTPUT_NAME.match(name):
-        raise _fail(source, "name", f"must be a plain file name (letters, digits, _ . + -), got {name!r}")
+    if "name" in document:
+        name = document["name"]
+        if not isinstance(name, str) or not OUTPUT_NAME.match(name):
+            raise _fail(source, "name", f"must be a plain file name (letters, digits, _ . + -), got {name!r}")
+    else:
+        name = output_name_of(default_name)
 
     parameters = _table(source, document, "parameters")
     body = _table(source, document, "body")
@@ -254,29 +442,17 @@ def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scen
     _check_keys(source, "body", body, body_names)
     initial_names = sum((g.names for g in schema.initial_groups.values()), ())
     _check_keys(source, "initial", initial, initial_names)
-    springs = _springs(source, document)
+    springs = _springs(source, document, allow_user_laws=allow_user_laws)
     if springs and parameters:
         raise _fail(source, "springs", "and [parameters] must not both be given: one form of the chain")
     if body and not springs:
         raise _fail(source, "body", "goes with [[springs]], the physical form")
-    overrides = {f"parameters.{k}": v for k, v in parameters.items()}
-    overrides.update({f"body.{k}": v for k, v in body.items()})
-    overrides.update({f"initial.{k}": v for k, v in initial.items()})
-    values = {path.split(".", 1)[1]: _number(source, path, value) for path, value in overrides.items()}
+    sections = {"parameters": parameters, "body": body, "initial": initial}
+    values = {key: _number(source, f"{section}.{key}", value) for section, table in sections.items() for key, value in table.items()}
 
     run = _table(source, document, "run")
-    choices = {name: kind for name, kind in runner.choices.items()}
-    _check_keys(source, "run", run, (*RUN_KEYS, *choices))
-    options: dict[str, object] = {}
-    for key, value in run.items():
-        types = RUN_KEYS.get(key, (str,))
-        if isinstance(value, bool) or not isinstance(value, types):
-            expected = " or ".join(t.__name__ for t in types)
-            raise _fail(source, f"run.{key}", f"must be a {expected}, got {value!r} ({type(value).__name__})")
-        options[key] = value
-    if "compare_with" in options and source.endswith(".toml"):
-        # A data file named in a scenario is found beside the scenario.
-        options["compare_with"] = str(Path(source).parent / options["compare_with"])
+    _check_keys(source, "run", run, (*RUN_KEYS, *runner.choices))
+    options, typed = _run_options(source, run, runner, folder)
 
     tolerances_table = _table(source, document, "tolerances")
     _check_keys(source, "tolerances", tolerances_table, tuple(TOLERANCE_KEYS))
@@ -288,22 +464,21 @@ def parse_scenario(document: Mapping, source: str, *, default_name: str) -> Scen
             raise _fail(source, f"tolerances.{key}", f"must be {'>=' if inclusive else '>'} {bound:g}, got {value!r}")
         tolerances[key] = number
 
-    canonical = {"system": system, "preset": preset, "values": values, "run": options}
-    if springs:
-        # Only a scenario that lists springs hashes them: the others keep their hashes.
-        canonical["springs"] = [dataclasses.asdict(spring) for spring in springs]
-    digest = hashlib.sha256(json.dumps(canonical, sort_keys=True).encode()).hexdigest()
+    resolved_preset = preset or schema.default_preset
+    digest = _hash(system, resolved_preset, _without_defaults(schema, resolved_preset, values, springs), springs, typed)
     return Scenario(source, system, name, preset, values, springs, options, Tolerances(**tolerances), digest)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate one scenario file."""
+def load_scenario(path: str | os.PathLike[str], *, allow_user_laws: bool = False) -> Scenario:
+    """Read and validate one scenario file (`parse_scenario`); relative paths in it are found in its folder."""
     path = Path(path)
-    return parse_scenario(read_toml(path), str(path), default_name=path.stem)
+    document = read_toml(path)
+    return parse_scenario(document, str(path), default_name=path.stem, folder=path.parent, allow_user_laws=allow_user_laws)
 
 
-def resolve_scenarios(targets: Iterable[str]) -> list[Scenario]:
-    """Scenarios from preset names, TOML paths or folders of them (their ``*.toml``, sorted)."""
+def resolve_scenarios(targets: Iterable[str], *, allow_user_laws: bool = False) -> list[Scenario]:
+    """Scenarios from preset names, TOML paths or folders of them (their ``*.toml``, sorted);
+    ``allow_user_laws`` as for `parse_scenario`."""
     shipped = shipped_scenarios()
     scenarios = []
     for target in targets:
@@ -311,27 +486,25 @@ def resolve_scenarios(targets: Iterable[str]) -> list[Scenario]:
         if path.is_dir():
             files = sorted(path.glob("*.toml"))
             if not files:
-                raise ScenarioError(f"{path}: folder holds no scenario (*.toml) file")
-            scenarios.extend(load_scenario(file) for file in files)
+                raise ScenarioError(f"{path}: folder holds no scenario (*.toml) file", field="scenarios")
+            scenarios.extend(load_scenario(file, allow_user_laws=allow_user_laws) for file in files)
         elif path.suffix == ".toml" or path.exists():
-            scenarios.append(load_scenario(path))
+            scenarios.append(load_scenario(path, allow_user_laws=allow_user_laws))
         elif target in shipped:
-            scenarios.append(load_scenario(shipped[target]))
+            scenarios.append(load_scenario(shipped[target], allow_user_laws=allow_user_laws))
         else:
             raise ScenarioError(
-                f"{target}: scenario must be a preset ({', '.join(shipped)}), a .toml file or a folder of them"
+                f"{target}: scenario must be a preset ({', '.join(shipped)}), a .toml file or a folder of them",
+                field="scenarios",
             )
     return scenarios
 
 
-def prepare_scenario(target: str, **options: object) -> Prepared:
+def prepare_scenario(target: str, *, allow_user_laws: bool = False, **options: object) -> Prepared:
     """The one scenario ``target`` (a preset name or a .toml file) prepared as ``harness run``
-    prepares it, its ``[run]`` options overridden by ``options`` (keywords of
-    `harness.runs.api.prepare`)."""
-    scenarios = resolve_scenarios([target])
+    prepares it, its ``[run]`` options replaced by ``options`` (run keywords of
+    `harness.runs.api.prepare`); ``allow_user_laws`` as for `parse_scenario`."""
+    scenarios = resolve_scenarios([target], allow_user_laws=allow_user_laws)
     if len(scenarios) != 1:
-        raise ScenarioError(f"{target}: must be one scenario, got a folder of {len(scenarios)}")
-    scenario = scenarios[0]
-    if options:
-        scenario = dataclasses.replace(scenario, options={**scenario.options, **options})
-    return scenario.prepare()
+        raise ScenarioError(f"{target}: must be one scenario, got a folder of {len(scenarios)}", field="scenarios")
+    return scenarios[0].prepare(**options)

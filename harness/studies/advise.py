@@ -60,6 +60,7 @@ from harness.solvers.mujoco.pendulum import simulate_pendulum
 from harness.solvers.reference.oscillator import solve_reference
 from harness.solvers.reference.pendulum import solve_pendulum_reference
 from harness.systems.oscillator import exact
+from harness.systems.oscillator.equations import junction_frequency
 from harness.systems.pendulum.equations import turning_point as pendulum_turning_point
 from harness.systems.registry import OSCILLATOR, PENDULUM
 
@@ -268,8 +269,8 @@ def motion_of(prepared: Prepared) -> Motion:
             first_period=prepared.swing_period,
             signals=signals,
             amplitudes={s: float(np.max(np.abs(on_grid[s]))) for s in signals},
-            omega_j=lambda mu: params.chain.junction_frequency(
-                pendulum_turning_point(params, state, mu=mu).elongations, mu=mu
+            omega_j=lambda mu: junction_frequency(
+                params.chain, pendulum_turning_point(params, state, mu=mu).elongations, mu=mu
             ),
             simulate=lambda options: simulate_pendulum(prepared.scaled.physical, state=state, t_end=t_end, options=options),
             simulate_eliminated=lambda h: simulate_pendulum_eliminated(

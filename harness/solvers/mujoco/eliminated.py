@@ -8,7 +8,7 @@ force is -F(x), F the force both springs carry once the massless junction balanc
 then exactly the massless DAE (5)-(6) written as x'' = -F(x), with no fast mode, so the timestep
 follows from the slow motion alone.
 
-The pendulum's model (`harness/models/pendulum_eliminated.xml`) is the rod's hinge ``phi`` and
+The pendulum's model (`models/pendulum_eliminated.xml`) is the rod's hinge ``phi`` and
 the bob's slide ``z`` on it, the callback giving -F at the total elongation z1r + z2r + z: the
 massless equations (34)-(36), but for the rod's and the bob's own rotational inertia i_h ~ 1e-12
 (MuJoCo needs it positive), which the energy and the Hermite rates count exactly.
@@ -184,7 +184,7 @@ class EliminatedSolution(StepSamples):
 
 
 def build_model(physical: PhysicalOscillatorParams, h: float, integrator: Integrator = Integrator.RK4) -> mujoco.MjModel:
-    """Compile `harness/models/oscillator_eliminated.xml` for these parameters and step h (tau units)."""
+    """Compile `models/oscillator_eliminated.xml` for these parameters and step h (tau units)."""
     scales = physical.scales
     length = scales.length
     spec = mujoco.MjSpec.from_file(str(model_path("oscillator_eliminated.xml")))
@@ -271,7 +271,7 @@ _INERTIA_FLOOR = 1e-13
 def build_pendulum_model(
     physical: PhysicalPendulumParams, h: float, integrator: Integrator = Integrator.RK4
 ) -> tuple[mujoco.MjModel, float]:
-    """(model, i_h): `harness/models/pendulum_eliminated.xml` compiled for these parameters and
+    """(model, i_h): `models/pendulum_eliminated.xml` compiled for these parameters and
     step h (tau units), and the bodies' inertia about the hinge in units of m L_s^2.
 
     The rod's mass (that of the bob; it sits on the hinge axis, so only its inertia counts)

@@ -37,8 +37,8 @@ STEP_PROGRESS: contextvars.ContextVar[Callable[[int, int], None] | None] = conte
 
 
 def model_path(name: str) -> Path:
-    """The MJCF file ``name`` shipped in the package (``harness/models``)."""
-    return Path(str(importlib.resources.files("harness") / "models" / name))
+    """The MJCF file ``name`` shipped in the package ``harness.models`` (the top-level ``models/``)."""
+    return Path(str(importlib.resources.files("harness.models") / name))
 
 
 _MJ_INTEGRATORS = {

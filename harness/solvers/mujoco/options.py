@@ -102,19 +102,19 @@ class MujocoOptions:
     def __post_init__(self) -> None:
         mu = require_finite("mu", self.mu, OptionError)
         if not 0.0 < mu < 1.0:
-            raise OptionError(f"mu must be in (0, 1) (junction mass / body mass), got {self.mu!r}")
+            raise OptionError(f"mu must be in (0, 1) (junction mass / body mass), got {self.mu!r}", field="mu")
         object.__setattr__(self, "mu", mu)
         if self.dt is not None:
             dt = require_finite("dt", self.dt, OptionError)
             if dt <= 0.0:
-                raise OptionError(f"dt must be in (0, stability limit] (tau units) or None, got {self.dt!r}")
+                raise OptionError(f"dt must be in (0, stability limit] (tau units) or None, got {self.dt!r}", field="dt")
             object.__setattr__(self, "dt", dt)
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
-            raise OptionError(f"max-steps must be a whole number >= 1, got {self.max_steps!r}")
+            raise OptionError(f"max_steps must be a whole number >= 1, got {self.max_steps!r}", field="max_steps")
         for name, kind in (("integrator", Integrator), ("stiffness", Stiffness), ("slow_start", SlowStart)):
             if not isinstance(getattr(self, name), kind):
                 allowed = ", ".join(member.value for member in kind)
-                raise OptionError(f"{name} must be a {kind.__name__} ({allowed}), got {getattr(self, name)!r}")
+                raise OptionError(f"{name} must be a {kind.__name__} ({allowed}), got {getattr(self, name)!r}", field=name)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -166,7 +166,8 @@ def choose_timestep(
         raise OptionError(
             f"dt must be in (0, {limit:.6g}] (tau units: {integrator.value} stability limit "
             f"{STABILITY_LIMIT[integrator]} / omega_j,max, omega_j,max = {omega_j:.6g} at mu = {options.mu:g}), "
-            f"got {options.dt!r}"
+            f"got {options.dt!r}",
+            field="dt",
         )
     return Timestep(options.dt, limit, omega_j, integrator)
 
@@ -190,7 +191,8 @@ def check_cost(t_end: float, timestep: Timestep, options: MujocoOptions) -> int:
         gigabytes = steps * BYTES_PER_STEP / 1e9
         raise OptionError(
             f"the run needs an estimated {steps:.3g} MuJoCo steps (about {gigabytes:.3g} GB; h = {timestep.h:.3g} "
-            f"over tau = {t_end:.6g}), over --max-steps {options.max_steps:.3g}: raise --max-steps, or use a "
-            "larger --dt or fewer --periods"
+            f"over tau = {t_end:.6g}), over max_steps = {options.max_steps:.3g}: raise max_steps, or use a "
+            "larger dt or fewer periods",
+            field="max_steps",
         )
     return steps

@@ -1,4 +1,4 @@
-"""The oscillator in MuJoCo: N springs in series, built from `harness/models/oscillator.xml`
+"""The oscillator in MuJoCo: N springs in series, built from `models/oscillator.xml`
 through MjSpec, a run started on the slow manifold, and the result as a dimensionless `Solution`.
 
 The model is built in physical units (`MujocoChain`, made from the paper's two cubic springs
@@ -96,15 +96,11 @@ class MujocoChain:
     chain : SeriesChain
         The same springs dimensionless, c_i = k_i / k_e and laws in L: what the run computes
         with (turning point, timestep, slow manifold, energy).
-    lam : float or None
-        k2/k1 when the chain is the paper's two springs given by it (`of_oscillator`): the slow
-        manifold keeps that form (`OscillatorManifold.lam`).
     """
 
     springs: tuple[JointSpring, ...]
     scales: Scales
     chain: SeriesChain
-    lam: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "springs", tuple(self.springs))
@@ -123,7 +119,7 @@ class MujocoChain:
             JointSpring(physical.k1, CubicSpring(physical.Lambda1), 1.0, physical.L10),
             JointSpring(physical.k2, CubicSpring(physical.Lambda2), 1.0, physical.L20),
         )
-        return cls(springs, physical.scales, params.chain, params.lam)
+        return cls(springs, physical.scales, params.chain)
 
     @classmethod
     def of_chain(cls, chain: SeriesChain, *, scales: Scales, rest_fractions: Sequence[float]) -> MujocoChain:
@@ -149,7 +145,7 @@ class MujocoChain:
         return cls.of_chain(params.chain, scales=physical.scales, rest_fractions=params.rest_lengths)
 
     def manifold(self, mu: float) -> OscillatorManifold:
-        return OscillatorManifold(self.chain, mu, self.lam)
+        return OscillatorManifold(self.chain, mu)
 
 
 #: What the MuJoCo oscillator is built from: the paper's two cubic springs, physical springs in

@@ -4,7 +4,7 @@ Units are those of `harness.systems.pendulum.params`: lengths in the static leng
 with omega = sqrt(k_e/m), w^2 = g / (L_s omega^2); z_i = (Z_i - Z_ir)/L_s is the deviation of
 spring i from its static elongation z_ir = Z_ir/L_s, and c_i = k_i/k_e.
 
-Model (`harness/models/pendulum.xml`, edited through MjSpec): a hinge "phi" (axis y, swing in the x-z
+Model (`models/pendulum.xml`, edited through MjSpec): a hinge "phi" (axis y, swing in the x-z
 plane, phi from the downward vertical) carries the rod; on it the junction of mass mu m slides
 ("z1", outward) and on the junction the bob of mass m slides ("z2", outward). qpos = (phi,
 L_s z1, L_s z2), so qpos = 0 is the static equilibrium. Radii, unit L_s:
@@ -113,7 +113,7 @@ def hinge_inertia(physical: PhysicalPendulumParams, mu: float) -> float:
 
 
 def build_pendulum_model(physical: PhysicalPendulumParams, options: MujocoOptions, h: float) -> mujoco.MjModel:
-    """Compile `harness/models/pendulum.xml` for these parameters and a timestep h (tau units).
+    """Compile `models/pendulum.xml` for these parameters and a timestep h (tau units).
 
     The XML is drawn for L_s = 1; geoms, sites, tendon widths, camera and light scale by L_s.
     """

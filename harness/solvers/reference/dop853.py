@@ -18,15 +18,12 @@ numba port of the same algorithm, specialised to that 2-state system:
   clipped to the first/last segment), so `DenseDop853` can stand in for ``result.sol``.
 
 Round-off. The right-hand side repeats ``SeriesChain.elongations`` / ``compliance`` operation
-by operation. scipy forms its stage sums with ``np.dot``, i.e. BLAS; to reproduce them bit for
-bit the sums here follow the summation order (and fused multiply-adds) that the OpenBLAS
-kernels of the numpy wheel in /tmp/venv were measured to use for these shapes (dgemv with
-2 rows: pairs ``fma(k_j, a_j, k_{j+1} a_{j+1})`` per block of 4 then a FMA tail; dgemm of
-D (4 x 16) by K (16 x 2): 8 interleaved FMA accumulators reduced pairwise; ``np.linalg.norm``
-of 2 entries: ``sqrt(fma(x1, x1, x0 x0))``). With them the step times and states agree with
-scipy's exactly on this machine (tests/test_dop853.py). With another BLAS build the only change
-is a different rounding of those sums (~1e-16 relative per step), which the step-size
-controller passes on smoothly: step times then agree to ~1e-14, not bit for bit.
+by operation. The stage sums are plain left-to-right loops, while scipy forms them with
+``np.dot``, i.e. BLAS, whose kernels (and their summation order and fused multiply-adds) depend
+on the CPU. The two therefore agree to round-off, not bit for bit: ~1e-16 relative per step,
+which the step-size controller passes on smoothly (step times agree to ~1e-14 over hundreds of
+steps, tests/test_dop853.py). An accept/reject decision with an error norm within round-off of
+1 can flip, so a run with many rejected steps may take a slightly different step sequence.
 The kernels use ``error_model="numpy"`` so that division by zero gives inf/nan as in numpy
 (an overflowing stage then leads to rejected steps and the step-size-underflow failure, as in
 scipy) instead of raising ZeroDivisionError.
@@ -40,8 +37,6 @@ import warnings
 
 import numba
 import numpy as np
-from numba import types
-from numba.extending import intrinsic
 from scipy.integrate._ivp import dop853_coefficients as _coef
 
 N_STAGES = _coef.N_STAGES  # 12
@@ -65,17 +60,6 @@ _E5 = np.ascontiguousarray(_coef.E5, dtype=float)  # (13,)
 _D = np.ascontiguousarray(_coef.D, dtype=float)  # (4, 16)
 
 
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """Correctly rounded a * b + c (LLVM's llvm.fma.f64)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.fma(args[0], args[1], args[2])
-
-    return sig, codegen
-
-
 @numba.njit(cache=True, error_model="numpy")
 def _rhs(force, v, c, alpha, sq):
     """(dF/dtau, dv/dtau), in the operation order of SeriesChain.elongations / compliance."""
@@ -94,40 +78,17 @@ def _rhs(force, v, c, alpha, sq):
 
 @numba.njit(cache=True, error_model="numpy")
 def _kdot(K, a, n, col):
-    """sum_{j<n} K[j, col] a[j] in the order of OpenBLAS dgemv for a 2-row operand."""
+    """sum_{j<n} K[j, col] a[j], left to right."""
     q = 0.0
-    n4 = n & -4
-    j = 0
-    while j < n4:
-        q = q + _fma(K[j, col], a[j], K[j + 1, col] * a[j + 1])
-        q = q + _fma(K[j + 2, col], a[j + 2], K[j + 3, col] * a[j + 3])
-        j += 4
-    while j < n:
-        q = _fma(K[j, col], a[j], q)
-        j += 1
+    for j in range(n):
+        q += K[j, col] * a[j]
     return q
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _ddot16(D, row, K, col):
-    """sum_j D[row, j] K[j, col] over 16 terms, in the order of OpenBLAS dgemm here."""
-    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
-    for j in range(0, 16, 8):
-        a0 = _fma(D[row, j], K[j, col], a0)
-        a1 = _fma(D[row, j + 1], K[j + 1, col], a1)
-        a2 = _fma(D[row, j + 2], K[j + 2, col], a2)
-        a3 = _fma(D[row, j + 3], K[j + 3, col], a3)
-        a4 = _fma(D[row, j + 4], K[j + 4, col], a4)
-        a5 = _fma(D[row, j + 5], K[j + 5, col], a5)
-        a6 = _fma(D[row, j + 6], K[j + 6, col], a6)
-        a7 = _fma(D[row, j + 7], K[j + 7, col], a7)
-    return ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7))
-
-
-@numba.njit(cache=True, error_model="numpy")
 def _norm2(x0, x1):
-    """np.linalg.norm([x0, x1]) as numpy computes it (BLAS ddot)."""
-    return math.sqrt(_fma(x1, x1, x0 * x0))
+    """The Euclidean norm of (x0, x1), as np.linalg.norm defines it (sqrt of the sum of squares)."""
+    return math.sqrt(x0 * x0 + x1 * x1)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -276,8 +237,8 @@ def _integrate(c, alpha, sq, F0, v0, t_end, rtol, atol0, atol1, max_step, A, B, 
         Fs[n, 2, 0] = 2.0 * delta0 - h * (fn0 + K[0, 0])
         Fs[n, 2, 1] = 2.0 * delta1 - h * (fn1 + K[0, 1])
         for r in range(4):
-            Fs[n, 3 + r, 0] = h * _ddot16(D, r, K, 0)
-            Fs[n, 3 + r, 1] = h * _ddot16(D, r, K, 1)
+            Fs[n, 3 + r, 0] = h * _kdot(K, D[r], N_STAGES_EXTENDED, 0)
+            Fs[n, 3 + r, 1] = h * _kdot(K, D[r], N_STAGES_EXTENDED, 1)
         y_olds[n, 0] = y0
         y_olds[n, 1] = y1
         n += 1
@@ -293,28 +254,6 @@ def _integrate(c, alpha, sq, F0, v0, t_end, rtol, atol0, atol1, max_step, A, B, 
             break
 
     return status, n, ts[: n + 1].copy(), y_olds[:n].copy(), Fs[:n].copy(), nfev, t
-
-
-def blas_sums_match(trials: int = 64, seed: int = 0) -> bool:
-    """Whether numpy's BLAS rounds DOP853's sums exactly as `_kdot`, `_ddot16`, `_norm2` do.
-
-    True on the build this module was written against; then the port reproduces scipy bit for
-    bit. When False, results differ from scipy's at round-off, and an accept/reject decision
-    with an error norm within round-off of 1 can flip (a different step sequence).
-    """
-    rng = np.random.default_rng(seed)
-    for _ in range(trials):
-        K = rng.standard_normal((N_STAGES_EXTENDED, 2))
-        for s in range(1, N_STAGES_EXTENDED):
-            expected = np.dot(K[:s].T, _A[s, :s])
-            if any(_kdot(K, _A[s], s, col) != expected[col] for col in range(2)):
-                return False
-        expected = np.dot(_D, K)
-        if any(_ddot16(_D, r, K, col) != expected[r, col] for r in range(4) for col in range(2)):
-            return False
-        if _norm2(K[0, 0], K[0, 1]) != np.linalg.norm(K[0]):
-            return False
-    return True
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

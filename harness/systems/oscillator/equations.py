@@ -90,8 +90,7 @@ class JunctionBalance:
 def junction_balance(chain: SeriesChain, x) -> JunctionBalance:
     """Where the massless junctions of ``chain`` sit at body displacement x, and how they move with it.
 
-    For two springs every number equals `SeriesChain.junction_balance` bit for bit (the same
-    operations in the same order).
+    For two springs: z_1, r_1 = dz_1/dx and dr_1/dx of the paper's junction.
     """
     force, z = chain.split(x)
     r = chain.junction_sensitivities(z)
@@ -119,7 +118,7 @@ def junction_frequency(chain: SeriesChain, elongations, *, mu: float) -> float:
 
     K is the junctions' stiffness matrix, tridiagonal: K_kk = kappa_k + kappa_(k+1), K_k,k+1 =
     -kappa_(k+1) (`junction_stiffnesses`). One junction (N = 2): omega_j^2 = (kappa_1 + kappa_2)/mu,
-    the entry itself, as `SeriesChain.junction_frequency` computes it.
+    the entry itself.
     """
     kappa = junction_stiffnesses(chain, elongations)
     if len(kappa) < 2:
@@ -162,19 +161,10 @@ class OscillatorManifold:
     chain : SeriesChain
     mu : float
         Junction mass over body mass.
-    lam : float or None
-        k2/k1 when the chain is the paper's two springs given by it: the shift then keeps the
-        paper parametrisation's form, -mu lam a_1 / ((1 + lam)(f_1' + lam f_2')), so that those
-        runs stay bit for bit what they were. The same number as the general solve to round-off.
     """
 
     chain: SeriesChain
     mu: float
-    lam: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.lam is not None and len(self.chain.springs) != 2:
-            raise ValueError(f"lam describes two springs, got a chain of {len(self.chain.springs)}")
 
     def balance(self, x) -> JunctionBalance:
         """The massless manifold at x (`junction_balance`)."""
@@ -192,12 +182,6 @@ class OscillatorManifold:
         ]
         if not accelerations:
             return ()
-        if self.lam is not None:
-            lam = self.lam
-            z1 = balance.positions[0]
-            spring1, spring2 = self.chain.springs
-            stiffness = spring1.slope(z1) + lam * spring2.slope(x - z1)
-            return (-self.mu * lam * accelerations[0] / ((1.0 + lam) * stiffness),)
         kappa = junction_stiffnesses(self.chain, balance.elongations)
         diagonal = [kappa[k] + kappa[k + 1] for k in range(len(kappa) - 1)]
         off = [-kappa[k + 1] for k in range(len(kappa) - 2)]

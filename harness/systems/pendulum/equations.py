@@ -29,6 +29,7 @@ import numpy as np
 from scipy import optimize
 
 from harness.core.springs import SeriesChain, TurningPoint
+from harness.systems.oscillator.equations import junction_balance, junction_frequency
 from harness.systems.pendulum.params import PendulumParams, PendulumState
 
 
@@ -146,8 +147,8 @@ class PendulumManifold:
 
     def balance(self, u: float) -> tuple[float, float, float]:
         """(z1b, r1, dr1/du): the junction deviation by force balance and its sensitivities."""
-        total1, r1, dr1 = self.chain.junction_balance(sum(self.static) + u)
-        return total1 - self.static[0], r1, dr1
+        balance = junction_balance(self.chain, sum(self.static) + u)
+        return balance.positions[0] - self.static[0], balance.sensitivities[0], balance.curvatures[0]
 
     def shift(self, u: float, v: float, phi: float, omega: float) -> float:
         """delta, the O(mu) junction offset at fixed u."""
@@ -219,7 +220,7 @@ def turning_point(params: PendulumParams, state: PendulumState, *, mu: float) ->
         ends = sorted((w2, w2 + direction * step))
         roots.append(optimize.brentq(lambda f: excess_at(f) - excess, *ends, xtol=1e-14, rtol=1e-12))
     candidates = [TurningPoint(energy=total, force=f, elongations=chain.elongations(f)) for f in roots]
-    return max(candidates, key=lambda point: chain.junction_frequency(point.elongations, mu=mu))
+    return max(candidates, key=lambda point: junction_frequency(chain, point.elongations, mu=mu))
 
 
 def deviation_bound(params: PendulumParams, turning: TurningPoint) -> float:
