@@ -6,8 +6,10 @@ the same process, each side timed several times and the median taken.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable, Mapping
@@ -270,17 +272,24 @@ def sweep_speedups(rounds: int = 3) -> dict[str, float]:
     }
 
 
+def _ida_figures() -> dict[str, float]:
+    """The reference against IDA, or nothing and a note where the ``ida`` extra is missing."""
+    if importlib.util.find_spec("sksundae") is None:
+        print("harness bench: IDA figures skipped: scikit-sundae is not installed (pip install 'harness[ida]')", file=sys.stderr)
+        return {}
+    solvers = reference_versus_ida()
+    return {"reference_speedup_vs_ida": solvers["ida_seconds"] / solvers["reference_seconds"], **solvers}
+
+
 def measure() -> dict[str, float]:
     rates = step_rates()
     native = rates[Stiffness.NATIVE_POLYNOMIAL.value]
-    solvers = reference_versus_ida()
     return {
         "callback_over_native": rates[Stiffness.CALLBACK.value] / native,
         "python_callback_over_native": rates[Stiffness.PYTHON_CALLBACK.value] / native,
         "user_law_callback_over_cubic": user_law_ratio(),
         "native_steps_per_s": native,
-        "reference_speedup_vs_ida": solvers["ida_seconds"] / solvers["reference_seconds"],
-        **solvers,
+        **_ida_figures(),
         "rerun_samples_per_s": statistics.median(recording_throughput(20_000) for _ in range(3)),
         "check_speedup_2_over_1": check_speedup(),
         **sweep_speedups(),

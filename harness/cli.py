@@ -80,6 +80,14 @@ def _whole_number(text: str) -> int:
     return int(value)
 
 
+def _number(text: str) -> float:
+    """A real number (its range is checked where it is used, in the parameter's words)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
 def _cores() -> int:
     """The cores this process may run on."""
     try:
@@ -237,8 +245,8 @@ def _parser() -> argparse.ArgumentParser:
     for name, (help_, add_arguments, _) in SYSTEM_ARGUMENTS.items():
         parser_ = systems.add_parser(name, help=help_, description=help_)
         add_arguments(parser_)
-        parser_.add_argument("--mu", type=float, default=1e-4, help="junction mass / body mass (default 1e-4)")
-        parser_.add_argument("--periods", type=float, default=10.0, help="run length in periods (default 10)")
+        parser_.add_argument("--mu", type=_number, default=1e-4, help="junction mass / body mass (default 1e-4)")
+        parser_.add_argument("--periods", type=_number, default=10.0, help="run length in periods (default 10)")
         parser_.add_argument(
             "--integrator",
             choices=[i.value for i in Integrator],
@@ -247,7 +255,7 @@ def _parser() -> argparse.ArgumentParser:
             "spring forces out of their Jacobian, so euler and implicitfast give identical results here, and "
             "their x error is timestep error (first order in h: reduce --dt), not the junction-mass error",
         )
-        parser_.add_argument("--dt", type=float, default=None, help="MuJoCo step in tau units (default 1/omega_j,max)")
+        parser_.add_argument("--dt", type=_number, default=None, help="MuJoCo step in tau units (default 1/omega_j,max)")
         parser_.add_argument(
             "--max-steps",
             dest="max_steps",
@@ -283,7 +291,7 @@ def _parser() -> argparse.ArgumentParser:
     view = commands.add_parser("view", help="open a recording in the rerun viewer")
     view.add_argument("recording", type=Path)
     view.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
-    view.add_argument("--port", type=int, default=9090, help="web viewer HTTP port (default 9090)")
+    view.add_argument("--port", type=_whole_number, default=9090, help="web viewer HTTP port (default 9090)")
 
     baseline = commands.add_parser("baseline", help="write one golden file per scenario")
     baseline.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
@@ -305,9 +313,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     advise.add_argument("scenario", nargs="?", default="fig2b", metavar="SCENARIO",
                         help="a preset or a .toml scenario file (default fig2b)")
-    advise.add_argument("--target", type=float, required=True,
+    advise.add_argument("--target", type=_number, required=True,
                         help="max error over the run, relative to the amplitude, in (0, 1)")
-    advise.add_argument("--check", action="store_true", help="run MuJoCo with the advice and report the measured error")
+    advise.add_argument("--check", action="store_true",
+                        help="run MuJoCo with the advice and report the measured error (exit 1 if it misses the target)")
+    advise.add_argument("--max-steps", dest="max_steps", type=_whole_number, default=None,
+                        help="the most MuJoCo steps a run of the advice may take (default: the scenario's, or 1e7)")
+    advise.add_argument("--allow-user-laws", action="store_true", help="let the scenario file's user laws be imported (they run code)")
 
     bench = commands.add_parser("bench", help="measure speed ratios side by side, each with its unit")
     bench.add_argument("--json", action="store_true", help="the figures as JSON, with their units under \"units\"")
@@ -354,18 +366,69 @@ def _check_name_is_free(path: Path, case_hash: str, *, force: bool) -> None:
         )
 
 
-def _progress_bar():
-    """A tqdm bar on stderr for MuJoCo's steps, shown only on a terminal and after 2 s."""
-    from tqdm import tqdm
+#: A stage of the run's progress appears only after this many seconds: short runs stay quiet.
+PROGRESS_DELAY = 2.0
+#: How often a stage without steps (comparing, recording) redraws its elapsed time.
+PROGRESS_TICK = 0.5
 
-    bar = tqdm(total=None, file=sys.stderr, unit="step", desc="MuJoCo", delay=2.0, disable=not sys.stderr.isatty())
 
-    def update(done: int, total: int) -> None:
-        if bar.total != total:
-            bar.total = total
-        bar.update(done - bar.n)
+class _RunProgress:
+    """A run's stages on stderr, each its own line, shown on a terminal only and once the stage
+    has lasted `PROGRESS_DELAY`: MuJoCo's steps (a bar that ends at 100 %), then comparing the
+    sources, then writing the recording and exports (each with its elapsed time).
 
-    return bar, update
+    `steps` is `harness.runs.api.execute`'s progress callback; `stage` starts the next stage.
+    """
+
+    def __init__(self, *, file=None, delay: float = PROGRESS_DELAY) -> None:
+        self._file = file if file is not None else sys.stderr
+        self._delay = delay
+        self._disabled = not self._file.isatty()
+        self._bar = None
+        self._stop = None
+        self._ticker = None
+
+    def steps(self, done: int, total: int) -> None:
+        from tqdm import tqdm
+
+        if self._bar is None:
+            self._bar = tqdm(
+                total=total, desc="MuJoCo", unit="step", file=self._file, delay=self._delay, disable=self._disabled
+            )
+        elif self._stop is not None:  # already past MuJoCo
+            return
+        self._bar.total = total
+        self._bar.update(done - self._bar.n)
+        if done >= total:  # MuJoCo's last report: the comparison follows
+            self.stage("comparing")
+
+    def stage(self, name: str) -> None:
+        """End the stage shown and start ``name``, drawn with its elapsed time."""
+        import threading
+
+        from tqdm import tqdm
+
+        self.close()
+        self._bar = tqdm(
+            total=None, desc=name, bar_format="{desc}: {elapsed}", file=self._file, delay=self._delay, disable=self._disabled
+        )
+        stop = self._stop = threading.Event()
+        bar = self._bar
+
+        def tick() -> None:  # a stage without steps has no updates of its own to redraw it
+            while not stop.wait(PROGRESS_TICK):
+                bar.update(0)
+
+        self._ticker = threading.Thread(target=tick, name=f"progress {name}", daemon=True)
+        self._ticker.start()
+
+    def close(self) -> None:
+        if self._stop is not None:
+            self._stop.set()
+            self._ticker.join()
+        if self._bar is not None:
+            self._bar.close()
+        self._bar = self._stop = self._ticker = None
 
 
 class _ScenarioParser(_Parser):
@@ -480,10 +543,11 @@ def _baseline(args: argparse.Namespace) -> int:
     """Each scenario's golden file; a scenario that fails to run is named and the others are
     still written (exit 3, the worst outcome)."""
     from harness.regression.baseline import baseline_of, baseline_path, inconsistency, write_baseline
-    from harness.regression.check import failure_line, require_distinct_names, require_workers, resolve, run_all
+    from harness.regression.check import failure_line, require_distinct_names, require_workers, run_all
+    from harness.runs.scenario import resolve_scenarios
 
     workers = require_workers(args.workers)
-    scenarios = resolve(args.scenarios, allow_user_laws=args.allow_user_laws)
+    scenarios = resolve_scenarios(args.scenarios, allow_user_laws=args.allow_user_laws)
     require_distinct_names(scenarios)
     _check_output_directory(args.out)
     prepared = [scenario.prepare() for scenario in scenarios]
@@ -524,12 +588,12 @@ def _check(args: argparse.Namespace) -> int:
         report_lines,
         require_distinct_names,
         require_workers,
-        resolve,
         to_json,
     )
+    from harness.runs.scenario import resolve_scenarios
 
     workers = require_workers(args.workers)
-    scenarios = resolve(args.scenarios, allow_user_laws=args.allow_user_laws)
+    scenarios = resolve_scenarios(args.scenarios, allow_user_laws=args.allow_user_laws)
     require_distinct_names(scenarios)
     overrides = _scenario_overrides(scenarios, args.assignments)
     baselines = load_baselines(scenarios, args.baselines)
@@ -558,16 +622,26 @@ def _execute_and_write(prepared: Prepared, args: argparse.Namespace, *, name: st
     from harness.outputs.summaries.common import text_table
     from harness.runs.api import case_hash, execute
 
-    bar, update = _progress_bar()
+    progress = _RunProgress()
     try:
-        run = execute(prepared, progress=update)
+        run = execute(prepared, progress=progress.steps)
+        progress.stage("recording")
+        args.out.mkdir(parents=True, exist_ok=True)
+        exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
+        summary = write_outputs(run, path, title=name, case_hash=case_hash(prepared), exports=exports)
     finally:
-        bar.close()
-    args.out.mkdir(parents=True, exist_ok=True)
-    exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
-    summary = write_outputs(run, path, title=name, case_hash=case_hash(prepared), exports=exports)
+        progress.close()
     print(text_table(summary), file=sys.stderr if args.json else sys.stdout)
     return summary
+
+
+def _import_from_current_folder() -> None:
+    """Let a ``module:function`` law given on the command line name a module in the current
+    folder, as ``python -m`` would find it (the ``harness`` script's own folder is on the path
+    instead)."""
+    here = os.getcwd()
+    if here not in sys.path:
+        sys.path.insert(0, here)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -580,6 +654,8 @@ def _run(args: argparse.Namespace) -> int:
         raise OptionError(f"--name must be a plain file name (letters, digits, _ . + -), got {args.name!r}")
     choices = {name: getattr(args, name) for name in SYSTEM_ARGUMENTS[args.system][2]}
     target = args.preset or args.system
+    if any(spring.partition(":")[0].strip() == "user" for spring in getattr(args, "springs", ())):
+        _import_from_current_folder()
     prepared = prepare(
         target,
         overrides=args.assignments,
@@ -624,14 +700,19 @@ def _validate(args: argparse.Namespace) -> int:
 
 def _advise(args: argparse.Namespace) -> int:
     from harness.runs.scenario import prepare_scenario
-    from harness.studies.advise import advise, advise_lines, check_advice, check_lines, require_target
+    from harness.studies import advise as advising
 
-    target = require_target(args.target)
-    advice = advise(prepare_scenario(args.scenario), target=target)
-    print("\n".join(advise_lines(advice)), flush=True)
+    target = advising.require_target(args.target)
+    prepared = prepare_scenario(args.scenario, allow_user_laws=args.allow_user_laws)
+    advice = advising.require_reachable(advising.advise(prepared, target=target, max_steps=args.max_steps))
     if args.check:
-        print("\n".join(check_lines(check_advice(advice))))
-    return 0
+        advising.require_within_max_steps(advice)  # before printing: a refused check prints nothing
+    print("\n".join(advising.advise_lines(advice)), flush=True)
+    if not args.check:
+        return 0
+    check = advising.check_advice(advice)
+    print("\n".join(advising.check_lines(check)))
+    return 0 if check.met else EXIT_FAILURE
 
 
 def _view(args: argparse.Namespace) -> int:
@@ -653,6 +734,10 @@ def _one_line(message: str) -> None:
 #: The command-line flag of each option field an error may name (`HarnessInputError.field`);
 #: a parameter of a system's case is given with ``--set NAME=VALUE``.
 FLAGS: dict[str, str] = {
+    "preset": "--preset",
+    "overrides": "--set",
+    "parameters": "--set",
+    "initial": "--set",
     "mu": "--mu",
     "periods": "--periods",
     "integrator": "--integrator",

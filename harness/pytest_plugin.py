@@ -59,11 +59,24 @@ def check_scenario(
 ) -> None:
     """Check one scenario against ``baselines``; `HarnessCheckFailure` with the report otherwise."""
     from harness.core.errors import HarnessInputError
-    from harness.regression.baseline import BaselineMissing, baseline_of, baseline_path, write_baseline
-    from harness.regression.check import check_scenarios, exit_status, failure_line, load_baselines, report_lines, resolve, run_all
+    from harness.regression.baseline import (
+        BaselineMissing,
+        baseline_of,
+        baseline_path,
+        write_baseline,
+    )
+    from harness.regression.check import (
+        check_scenarios,
+        exit_status,
+        failure_line,
+        load_baselines,
+        report_lines,
+        run_all,
+    )
+    from harness.runs.scenario import resolve_scenarios
 
     try:
-        scenarios = resolve([str(target)], allow_user_laws=allow_user_laws)
+        scenarios = resolve_scenarios([str(target)], allow_user_laws=allow_user_laws)
         if regen:
             baselines.mkdir(parents=True, exist_ok=True)
             prepared = [scenario.prepare() for scenario in scenarios]

@@ -1,13 +1,31 @@
 """Shared fixtures: the paper's two oscillator cases and their reference solutions, the CLI runs
 of the presets, the synthetic recording, and the callback-leak check of every test."""
 
+import atexit
+import contextlib
+import dataclasses
+import io
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
 import pytest
 from callback_checks import assert_nothing_installed
 from helpers import run_preset, write_synthetic_recording
 
+from harness.cli import main
+from harness.report.section import Section
+from harness.report.validate import Report
 from harness.solvers.msm import oscillator as msm
 from harness.systems.oscillator.params import PRESETS
 from harness.solvers.reference.oscillator import solve_reference
+
+# Tests never read or write the user's cache folder (~/.cache/harness): a folder of this session
+# unless the caller chose one. Set at import, so that CLI subprocesses inherit it.
+if not os.environ.get("HARNESS_CACHE"):
+    os.environ["HARNESS_CACHE"] = tempfile.mkdtemp(prefix="harness-test-cache-")
+    atexit.register(shutil.rmtree, os.environ["HARNESS_CACHE"], ignore_errors=True)
 
 
 @pytest.fixture(scope="session", params=["fig2a", "fig2b"])
@@ -52,3 +70,40 @@ def no_callback_left():
     assert_nothing_installed()
     yield
     assert_nothing_installed()
+
+
+@dataclasses.dataclass(frozen=True)
+class QuickReport:
+    """The session's ``harness validate --quick --no-snapshots``: its folder, what it printed, and
+    the `Report` the report runner returned (the sections' numbers with NaN kept, unlike
+    report.json)."""
+
+    out: Path
+    report: Report
+    stdout: str
+
+    def section(self, key: str) -> Section:
+        (section,) = [section for section in self.report.sections if section.key == key]
+        return section
+
+
+@pytest.fixture(scope="session")
+def quick_report(tmp_path_factory) -> QuickReport:
+    """Built once per session, through the CLI: every test that only reads a quick section's
+    numbers, figures or recordings reads them here instead of building the section again."""
+    from harness.report import validate as runner
+
+    returned = []
+
+    def keep(*args, **kwargs):
+        report = build(*args, **kwargs)
+        returned.append(report)
+        return report
+
+    build, out, stdout = runner.validate, tmp_path_factory.mktemp("report") / "quick", io.StringIO()
+    with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(stdout):
+        patch.setattr(runner, "validate", keep)
+        status = main(["validate", "--quick", "--out", str(out), "--no-snapshots"])
+    assert status == 0
+    (report,) = returned
+    return QuickReport(out, report, stdout.getvalue())

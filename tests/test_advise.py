@@ -19,16 +19,18 @@ from harness.studies.advise import advise, advise_lines, check_advice
 
 
 @pytest.mark.parametrize("target", [0.0, 1.0, -1e-3, 2.0])
-def test_target_outside_the_unit_interval_is_refused_naming_the_option(target):
-    with pytest.raises(OptionError, match=r"target must be in \(0, 1\) \(--target"):
+def test_target_outside_the_unit_interval_is_refused_naming_the_field(target):
+    with pytest.raises(OptionError, match=r"target must be in \(0, 1\) \(the max error") as refused:
         advise(prepare("fig2b"), target=target)
+    assert refused.value.field == "target"
 
 
 @pytest.mark.parametrize("target", [math.nan, "tight"])
 def test_target_that_is_not_a_number_is_refused(target):
     # One message for every bad target: the allowed range (NaN is not in it).
-    with pytest.raises(OptionError, match=r"target must be in \(0, 1\) \(--target"):
+    with pytest.raises(OptionError, match=r"target must be in \(0, 1\) \(the max error") as refused:
         advise(prepare("fig2b"), target=target)
+    assert refused.value.field == "target"
 
 
 def test_pendulum_advice_from_two_probe_runs_meets_its_target():
@@ -125,4 +127,5 @@ def test_the_advise_command_refuses_a_target_outside_0_1(target, capsys):
 
     assert main(["advise", "--target", target]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "target must be in (0, 1)" in err[0]
+    # The study names the field; the command line adds its flag.
+    assert len(err) == 1 and "target must be in (0, 1)" in err[0] and err[0].endswith("(--target)")

@@ -29,7 +29,7 @@ BAD_INPUTS = [
     (["--dt", "1.0"], "dt", "stability limit"),
     (["--dt", "-0.001"], "dt", "(0, "),
     (["--integrator", "euler", "--dt", "0.0075"], "dt", "euler stability limit"),
-    (["--set", "foo=1"], "--set name", "one of"),
+    (["--set", "foo=1"], "--set", "name must be one of"),
     (["--set", "lam"], "--set", "NAME=VALUE"),
     (["--set", "lam=2", "--set", "lam=3"], "--set lam", "once"),
     (["--set", "z0=0.5", "--set", "b0=0.1"], "initial state", "one group"),
@@ -55,7 +55,7 @@ def test_unwritable_out_is_refused(make_out, tmp_path, capsys):
     out = make_out(tmp_path)
     assert main(["run", "oscillator", "--periods", "1", "--out", str(out)]) == 2
     line = capsys.readouterr().err.strip()
-    assert line.startswith("harness: error: --out must be a writable directory"), line
+    assert line.startswith("harness: error: --out must be a folder you can write to"), line
     assert "\n" not in line
 
 

@@ -109,7 +109,7 @@ def test_a_law_not_increasing_at_rest_is_refused(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     "spring, message",
-    [("cubic:k=1", "cubic spring must give Lambda"), ("cubic:Lambda=1", "--spring k must be given"), ("wire:k=1", "--spring law must be one of")],
+    [("cubic:k=1", "cubic spring must give Lambda"), ("cubic:Lambda=1", "spring k must be given"), ("wire:k=1", "spring law must be one of")],
 )
 def test_malformed_springs_are_one_line(spring, message, tmp_path, capsys):
     assert_refused_in_one_line("oscillator", ["--spring", spring, "--set", "z0=0.1"], message, "", tmp_path / "out", capsys)
@@ -138,7 +138,8 @@ def test_a_user_law_by_import_path_runs_from_a_scenario_file(tmp_path):
         'slope = "harness.core.example_laws:fene_slope"\n'
         '[[springs]]\nlaw = "linear"\nk = 2.0\n[initial]\nz0 = 0.5\n[run]\nperiods = 2\n'
     )
-    summary = _json_run([str(scenario)], tmp_path / "out")
+    # A scenario file is data: its user law is imported on request only.
+    summary = _json_run([str(scenario), "--allow-user-laws"], tmp_path / "out")
     # No symbolic form, so no derived source; MuJoCo ran the law in the native callback and
     # follows the mu law (measured 1.000).
     assert set(summary["sources"]) == {"reference", "mujoco"}

@@ -15,7 +15,7 @@ from harness.regression import check as check_module
 from harness.regression.baseline import read_baseline
 from harness.regression.check import compare_metrics, new_signals
 from harness.regression.tube import check_signal
-from harness.runs.scenario import Tolerances, load_scenario
+from harness.runs.scenario import HASH_VERSION, Tolerances, load_scenario
 
 SCENARIO = 'format_version = 1\nsystem = "oscillator"\npreset = "fig2b"\n[run]\nperiods = 3\n'
 
@@ -54,6 +54,8 @@ def test_the_baseline_file_is_small_deterministic_and_read_by_numpy_alone(baseli
         assert {"tau", "reference/x", "mujoco/z1", "metric_names", "metric_values", "metadata"} <= set(data.files)
         metadata = json.loads(data["metadata"].item())
     assert metadata["scenario_hash"] == load_scenario(scenario).hash
+    assert metadata["hash_version"] == HASH_VERSION
+    assert set(metadata["manifest"]) == set(data.files) - {"metadata"}  # every array, listed
     assert {"harness", "mujoco", "numpy", "scipy"} <= set(metadata["versions"])
     assert main(["baseline", str(scenario), "--out", str(tmp_path), "--workers", "1"]) == 0
     assert (tmp_path / "case.npz").read_bytes() == path.read_bytes()
@@ -79,12 +81,13 @@ def test_a_one_percent_stiffness_change_fails_where_and_by_how_much_it_should(ba
     assert (tmp_path / "case.check.rrd").exists()
 
 
-def test_a_stale_baseline_is_reported_as_stale(baselined, tmp_path, capsys):
+def test_a_baseline_of_an_edited_scenario_is_reported_as_made_from_another_scenario(baselined, tmp_path, capsys):
     scenario, golden = baselined
     edited = tmp_path / "case.toml"
     edited.write_text(SCENARIO.replace("periods = 3", "periods = 4"))
     assert main(["check", str(edited), "--baselines", str(golden), "--out", str(tmp_path)]) == 2
-    assert "stale baseline" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "baseline made from another scenario" in err and f"re-run harness baseline {edited} --out {golden}" in err
 
 
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "missing"])
@@ -160,7 +163,13 @@ def test_error_metrics_regress_by_factor_with_a_floor_and_improvements_are_repor
 
 
 def test_an_improvement_passes_with_a_hint_to_rebaseline():
-    from harness.regression.check import CheckStatus, MetricFinding, ScenarioCheck, exit_status, report_lines
+    from harness.regression.check import (
+        CheckStatus,
+        MetricFinding,
+        ScenarioCheck,
+        exit_status,
+        report_lines,
+    )
 
     check = ScenarioCheck(
         "case",

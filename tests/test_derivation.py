@@ -6,7 +6,9 @@ error shrinks at the predicted order against the exact period; the derived sourc
 source at Fig. 2(b) to round-off; derivations are cached in memory and on disk.
 """
 
+import dataclasses
 import functools
+import json
 import math
 import pickle
 import re
@@ -253,7 +255,7 @@ def test_a_derivation_is_cached_in_memory_and_on_disk(tmp_path, monkeypatch):
     again = derive(laws, series_stiffnesses(params.lam), order=2)
     memory = time.perf_counter() - started
     assert again is first and dv.cache_statistics() == dv.CacheStatistics(derived=1, disk_hits=0, memory_hits=1)
-    files = list((tmp_path / "derivations").glob("*.pkl"))
+    files = list((tmp_path / "derivations").glob("*.json"))
     assert len(files) == 1
     dv.clear_memory_cache()
     started = time.perf_counter()
@@ -261,7 +263,7 @@ def test_a_derivation_is_cached_in_memory_and_on_disk(tmp_path, monkeypatch):
     disk = time.perf_counter() - started
     assert from_disk == first and dv.cache_statistics().derived == 0 and dv.cache_statistics().disk_hits == 1
     print(f"N = 2 cubic, order 2: uncached {uncached:.3f} s, memory {memory:.2e} s, disk {disk:.3f} s")
-    files[0].write_bytes(b"not a pickle")
+    files[0].write_text('{"key": "truncat')
     dv.clear_memory_cache()
     assert derive(laws, series_stiffnesses(params.lam), order=2) == first
     assert dv.cache_statistics().derived == 1  # the corrupt entry was ignored ...
@@ -271,6 +273,110 @@ def test_a_derivation_is_cached_in_memory_and_on_disk(tmp_path, monkeypatch):
     # Another order or amplitude is another derivation.
     derive(laws, series_stiffnesses(params.lam), order=2, amplitude=PAPER_AMPLITUDE)
     assert dv.cache_statistics().derived == 1
+
+
+class _Planted:
+    """A pickle that would create ``path`` when loaded: what a planted cache file could do."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def __reduce__(self):
+        return (open, (str(self.path), "w"))
+
+
+def _fig2b_inputs():
+    params = PRESETS["fig2b"].params
+    return (Z * (1 + params.alpha1 * Z**2), Z * (1 + params.alpha2 * Z**2)), series_stiffnesses(params.lam)
+
+
+def test_a_planted_pickle_in_the_cache_is_never_executed_and_is_rewritten_as_text(tmp_path, monkeypatch):
+    monkeypatch.setenv("HARNESS_CACHE", str(tmp_path / "cache"))
+    laws, stiffnesses = _fig2b_inputs()
+    dv.clear_memory_cache()
+    first = derive(laws, stiffnesses, order=2)
+    (entry,) = (tmp_path / "cache" / "derivations").glob("*.json")
+    canary = tmp_path / "PWNED"
+    entry.write_bytes(pickle.dumps({"key": _Planted(canary)}))
+    dv.clear_memory_cache()
+    assert derive(laws, stiffnesses, order=2) == first
+    assert not canary.exists()
+    assert dv.cache_statistics().derived == 1  # the planted file was ignored ...
+    rewritten = json.loads(entry.read_text())
+    assert rewritten["frequency"] == "0.39497558226897067*s1**2 + 1.0"  # ... and rewritten as text
+    # Text that is code, under the right key, is refused by the walker: ignored, never run.
+    rewritten["frequency"] = f"__import__('os').system('touch {canary}') + s1"
+    entry.write_text(json.dumps(rewritten))
+    dv.clear_memory_cache()
+    assert derive(laws, stiffnesses, order=2) == first
+    assert not canary.exists() and dv.cache_statistics().derived == 1
+
+
+def test_the_disk_cache_round_trips_a_derivation_exactly(tmp_path, monkeypatch):
+    monkeypatch.setenv("HARNESS_CACHE", str(tmp_path))
+    # Numbers (fig2b's floats), a non-polynomial law, and symbolic parameters named like Python
+    # keywords (lambda): each read back from its text equals the derivation, field by field.
+    cases = [
+        (*_fig2b_inputs(), 2, dv.BODY_TURNING_POINT),
+        (("z + atan(z)**3", Z), (2, 2), 3, Amplitude("z1", Measure.FIRST_HARMONIC)),
+        (PAPER_LAWS, PAPER_STIFFNESSES, 2, PAPER_AMPLITUDE),
+    ]
+    for laws, stiffnesses, order, amplitude in cases:
+        dv.clear_memory_cache()
+        derived = derive(laws, stiffnesses, order=order, amplitude=amplitude)
+        dv.clear_memory_cache()
+        again = derive(laws, stiffnesses, order=order, amplitude=amplitude)
+        assert dv.cache_statistics().disk_hits == 1
+        for field in dataclasses.fields(dv.Derivation):
+            assert getattr(again, field.name) == getattr(derived, field.name), field.name
+    assert all(path.read_text().startswith("{") for path in (tmp_path / "derivations").iterdir())
+
+
+def test_the_cache_key_changes_with_the_sympy_and_harness_versions(tmp_path, monkeypatch):
+    monkeypatch.setenv("HARNESS_CACHE", str(tmp_path))
+    laws, stiffnesses = _fig2b_inputs()
+    dv.clear_memory_cache()
+    derive(laws, stiffnesses, order=2)
+    for versions in (("sympy 0.0", dv._VERSIONS[1]), (dv._VERSIONS[0], "harness 0.0")):
+        monkeypatch.setattr(dv, "_VERSIONS", versions)
+        dv.clear_memory_cache()
+        derive(laws, stiffnesses, order=2)
+        assert dv.cache_statistics() == dv.CacheStatistics(derived=1, disk_hits=0, memory_hits=0)
+    assert len(list((tmp_path / "derivations").glob("*.json"))) == 3
+
+
+def test_a_failed_cache_write_leaves_no_temporary_file(tmp_path, monkeypatch):
+    monkeypatch.setenv("HARNESS_CACHE", str(tmp_path))
+    laws, stiffnesses = _fig2b_inputs()
+
+    def interrupted(source, destination):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(dv.os, "replace", interrupted)
+    dv.clear_memory_cache()
+    with pytest.raises(KeyboardInterrupt):
+        derive(laws, stiffnesses, order=2)
+    assert list((tmp_path / "derivations").iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "law, message",
+    [
+        ("__import__('os').system('touch PWNED') + z", "attribute access"),
+        ("z + alpha*z**3", "the name 'alpha'"),
+        ("z + z^3", "use \\*\\* for powers"),
+    ],
+)
+def test_a_law_given_as_text_is_read_by_the_whitelisted_walker(law, message, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ParameterError, match=f"law 1 must not contain .*{message}"):
+        derive([law], [1], order=2)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_law_that_is_neither_sympy_nor_a_number_nor_text_is_refused():
+    with pytest.raises(ParameterError, match="law 1 must be a sympy expression, a number or text"):
+        derive([object()], [1], order=2)
 
 
 def test_derivation_and_solution_survive_pickling():
@@ -308,3 +414,18 @@ def test_bad_options_are_refused():
         _paper(2).angular_frequency(0.1)
     with pytest.raises(ParameterError, match="t_end must be finite and > 0"):
         LindstedtSolution.of(_fig2b(2)[0], PositionVelocity(0.1, 0.0), t_end=0.0)
+
+
+def test_taylor_coefficients_of_a_power_equal_its_expansion_without_expanding_it():
+    law = (1 + Z + sp.Rational(1, 3) * Z**2 + a1 * Z**3) ** 5 - 1 + Z * sp.atan(Z) ** 2
+    expanded = sp.Poly(sp.expand(sp.series(law, Z, 0, 6).removeO()), Z)
+    coefficients = dv._series_coefficients(law, 5, 0)
+    assert [sp.expand(c - expanded.coeff_monomial(Z**m)) for m, c in enumerate(coefficients) if m] == [0] * 5
+    # A power of a long sum, whose full expansion has ~1e11 terms, derives in about a second
+    # (measured 1.0 s); the bound is for a loaded machine.
+    started = time.perf_counter()
+    derived = derive(["z + (1+z+z**2+z**3+z**4+z**5+z**6+z**7+z**8+z**9)**64 - 1"], [1], order=2)
+    assert time.perf_counter() - started < 30.0
+    # f = 65 z + 2080 z^2 + 45760 z^3 + ... (binomial(63 + m, m) from (1 - z)^-64), so omega_0^2
+    # = 65, g2 = 32, g3 = 704, and omega = omega_0 (1 + (3 g3 / 8 - 5 g2^2 / 12) A^2) (Lindstedt).
+    assert derived.frequency == sp.sqrt(65) * (1 + (sp.Rational(3, 8) * 704 - sp.Rational(5, 12) * 32**2) * A**2)

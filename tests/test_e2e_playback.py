@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import itertools
 import os
 import re
 import sys
@@ -115,26 +116,27 @@ def _assert_errors_drawn_as_curves(png: Path, signals) -> None:
 
 @pytest.mark.e2e
 def test_fig6_snapshots_pass_their_checks_three_times_in_a_row(browser, fig6_run, capsys):
-    """Issue 8: three of three fig6 shots came out blank or partly drawn, without an error."""
+    """Issue 8: three of three fig6 shots came out blank or partly drawn, without an error.
+
+    The first two share one browser (`snapshot_session`, as `harness validate` takes its shots),
+    the third starts its own through the public call."""
     recording = fig6_run.recording
     assert snapshot.recording_layout(recording) == (FIG6_SIGNALS, SOURCES)
-    for k in range(1, 4):
-        png = ARTIFACTS / f"playback-fig6-{k}.png"
-        if k == 3:
-            assert snapshot.snapshot(recording, png) == png  # the public call, once
-            shot = None
-        else:
-            shot = capture(recording, png)
-        check = check_playback(png, signals=FIG6_SIGNALS)
+    with snapshot.snapshot_session() as session:
+        shots = [capture(recording, ARTIFACTS / f"playback-fig6-{k}.png", session=session) for k in (1, 2)]
+    public = ARTIFACTS / "playback-fig6-3.png"
+    assert snapshot.snapshot(recording, public) == public  # the public call, once
+    for shot in shots:
+        assert shot.signals == FIG6_SIGNALS and shot.changed_pixels == 0 and shot.active_timeline == "tau"
+    for k, path in enumerate([*(shot.path for shot in shots), public], 1):
+        check = check_playback(path, signals=FIG6_SIGNALS)
         with capsys.disabled():
-            if shot is not None:
-                _print_capture(shot, check)
+            if k <= len(shots):
+                _print_capture(shots[k - 1], check)
             else:
-                print(f"\nscreenshot: {png} (snapshot)")
-        assert check.ok, f"run {k}: " + "\n".join(check.problems) + f"\nscreenshot: {png}"
-        _assert_errors_drawn_as_curves(png, FIG6_SIGNALS)
-        if shot is not None:
-            assert shot.signals == FIG6_SIGNALS and shot.changed_pixels == 0 and shot.active_timeline == "tau"
+                print(f"\nscreenshot: {path} (snapshot)")
+        assert check.ok, f"run {k}: " + "\n".join(check.problems) + f"\nscreenshot: {path}"
+        _assert_errors_drawn_as_curves(path, FIG6_SIGNALS)
 
 
 @pytest.mark.skipif(not os.environ.get("HARNESS_REGENERATE_FIXTURES"), reason="set HARNESS_REGENERATE_FIXTURES=1")
@@ -342,7 +344,7 @@ class _FakePage:
 
     def __init__(self, center_text: str = "", page_errors: tuple[str, ...] = (), frames: tuple[bytes, ...] = (BLANK,)):
         self.center_text, self.page_errors, self.handlers = center_text, page_errors, {}
-        self.frames, self.shots = frames, 0
+        self.frames, self.shots, self.closed = frames, 0, False
 
     def on(self, event, handler):
         self.handlers[event] = handler
@@ -373,6 +375,9 @@ class _FakePage:
         self.shots += 1
         return frame
 
+    def close(self):
+        self.closed = True
+
 
 class _FakePlaywrightError(Exception):
     """Stands for playwright.sync_api.Error (its TimeoutError is a subclass)."""
@@ -381,8 +386,8 @@ class _FakePlaywrightError(Exception):
 @pytest.fixture
 def fake_browser(monkeypatch):
     """`capture` against a fake Playwright and web server: set ``.page``; ``.closed`` says
-    whether the browser was closed."""
-    state = types.SimpleNamespace(page=None, closed=False)
+    whether the browser was closed, ``.launches`` how many browsers were started."""
+    state = types.SimpleNamespace(page=None, closed=False, launches=0)
 
     class Browser:
         def new_page(self, **options):
@@ -391,9 +396,13 @@ def fake_browser(monkeypatch):
         def close(self):
             state.closed = True
 
+    def launch(**options):
+        state.launches += 1
+        return Browser()
+
     @contextlib.contextmanager
     def sync_playwright():
-        yield types.SimpleNamespace(chromium=types.SimpleNamespace(launch=lambda **options: Browser()))
+        yield types.SimpleNamespace(chromium=types.SimpleNamespace(launch=launch))
 
     @contextlib.contextmanager
     def web_server(recording, port):
@@ -405,10 +414,15 @@ def fake_browser(monkeypatch):
     monkeypatch.setitem(sys.modules, "playwright.sync_api", fake)
     monkeypatch.setattr(snapshot, "start_web_server", web_server)
     monkeypatch.setenv("HARNESS_CHROMIUM", sys.executable)  # any executable: it is not started
+    # The shot's clock moves FAKE_TICK at every reading, not with the wall: how many frames fit
+    # in a timeout is then the same on an idle machine and a loaded one.
+    readings = itertools.count()
+    monkeypatch.setattr(snapshot, "time", types.SimpleNamespace(monotonic=lambda: FAKE_TICK * next(readings)))
     return state
 
 
-# With the fake, a screenshot takes ~20 ms and the fake's waits none: 0.3 s is ~15 frames.
+# Seconds the fake clock moves per reading: `capture` reads it twice a frame, so 0.3 s is 15 frames.
+FAKE_TICK = 0.01
 FAKE_TIMEOUT = 0.3
 
 
@@ -479,6 +493,29 @@ def test_a_screenshot_that_times_out_is_an_error(fake_browser, synthetic_recordi
     with pytest.raises(SnapshotError, match=r"^after \d+ s: no screenshot \(Timeout 1000ms exceeded.\)$"):
         capture(synthetic_recording, tmp_path / "x.png", timeout=FAKE_TIMEOUT)
     assert fake_browser.closed
+
+
+def test_a_session_takes_every_shot_in_one_browser_each_in_a_page_it_closes(fake_browser, synthetic_recording, tmp_path):
+    good = GOOD.read_bytes()
+    with snapshot.snapshot_session() as session:
+        for k in range(3):
+            fake_browser.page = _FakePage(frames=(good,))
+            shot = capture(synthetic_recording, tmp_path / f"{k}.png", timeout=10.0, session=session)
+            assert shot.path.read_bytes() == good and shot.check.ok and shot.frames == 2
+            assert fake_browser.page.closed and not fake_browser.closed
+        assert snapshot.snapshot(synthetic_recording, tmp_path / "public.png", session=session) == tmp_path / "public.png"
+    assert fake_browser.launches == 1 and fake_browser.closed
+
+
+def test_a_crashed_page_in_a_session_is_an_error_and_the_next_shot_is_taken(fake_browser, synthetic_recording, tmp_path):
+    with snapshot.snapshot_session() as session:
+        fake_browser.page = crashed = _FakePage("Rerun has crashed.\npanicked at re_viewer")
+        with pytest.raises(SnapshotError, match="crash page"):
+            capture(synthetic_recording, tmp_path / "x.png", timeout=FAKE_TIMEOUT, session=session)
+        assert crashed.closed and not fake_browser.closed and not (tmp_path / "x.png").exists()
+        fake_browser.page = _FakePage(frames=(GOOD.read_bytes(),))
+        assert capture(synthetic_recording, tmp_path / "y.png", timeout=10.0, session=session).check.ok
+    assert fake_browser.launches == 1
 
 
 def test_the_layout_is_read_from_the_recording(synthetic_recording, fig6_run):

@@ -270,6 +270,17 @@ MALFORMED_CSV = [
     ("not text", "a.csv", b"\xff\xfe\x00tau", ["must be a readable CSV file", "codec"]),
     ("missing file", None, None, ["must be a readable CSV file with a header, or an NPZ file", "No such file"]),
     ("a directory", "", None, ["must be a readable CSV file", "directory"]),
+    # Files from other tools (issue 15): the message names the delimiter or the column found.
+    ("semicolons", "a.csv", "tau;x\n0;0\n", ["must be comma-separated", "'tau;x'", "semicolons (';')"]),
+    ("tabs", "a.csv", "tau\tx\n0\t0\n", ["must be comma-separated", "tabs"]),
+    ("upper-case time", "a.csv", "tAU,X\n0,0\n", ["must name a time column", "'tAU' must be written 'tau'"]),
+    ("upper-case signal", "a.csv", "tau,X\n0,0\n", ["column 2 'X'", "'X' must be written 'x'"]),
+    ("trailing comma", "a.csv", "tau,x,\n0,0,\n", ["must not end with a comma", "column 3 has no name"]),
+    ("trailing comma in rows", "a.csv", "tau,x\n0,0,\n", ["row 1 (line 2)", "got 3 (a trailing comma?)"]),
+    ("pandas index", "a.csv", ",tau,x\n0,0,0\n", ["column 1", "pandas index", "index=False"]),
+    ("pandas index named", "a.csv", "Unnamed: 0,tau,x\n0,0,0\n", ["'Unnamed: 0'", "pandas index"]),
+    ("text named .npz", "a.npz", "tau,x\n0,0\n", ["is not an NPZ archive", "it looks like text: 'tau,x'"]),
+    ("bytes named .npz", "a.npz", b"\x00\x01\x02", ["is not an NPZ archive", "it starts with the bytes"]),
 ]
 
 
@@ -418,3 +429,20 @@ def test_pendulum_file_in_seconds_keeps_phi_in_radians_and_converts_metres(tmp_p
     shift = 2 * EPS * run.prepared.t_end
     assert errors["z1"] <= shift * np.max(np.abs(reference["v"])) + 2 * EPS * np.max(np.abs(reference["z1"]))
     assert errors["phi"] <= shift * np.max(np.abs(reference["omega"]))
+
+
+def test_a_chains_signals_are_valid_columns_for_that_chain(tmp_path):
+    # An export of a chain of five springs (z1 ... z5, x) reads back for that chain, and a
+    # column of a longer chain is refused naming the chain's own signals.
+    from harness.runs.data import load_data
+    from harness.systems.registry import OSCILLATOR
+
+    prepared = api.prepare("five_cubic", periods=1)
+    assert prepared.signals == ("z1", "z2", "z3", "z4", "z5", "x")
+    columns = {"tau": np.array([0.0, 0.5]), **{name: np.array([0.1, 0.2]) for name in prepared.signals}}
+    path = _write_csv(tmp_path / "chain.csv", {**columns, "z3_error": np.zeros(2)})
+    data = load_data(path, system=OSCILLATOR, scales=prepared.scaled.scales, t_end=prepared.t_end, signals=prepared.signals)
+    assert data.signals == prepared.signals and data.ignored == ("z3_error",)
+    longer = _write_csv(tmp_path / "longer.csv", {**columns, "z6": np.zeros(2)})
+    with pytest.raises(DataError, match=r"column 8 'z6' must be one of z1, z2, z3, z4, z5, x with time column tau"):
+        load_data(longer, system=OSCILLATOR, scales=prepared.scaled.scales, t_end=prepared.t_end, signals=prepared.signals)

@@ -18,7 +18,7 @@ from helpers import max_difference
 from harness.core.case import Scales
 from harness.core.errors import OptionError
 from harness.core.laws import FunctionSpring, LinearSpring, PolynomialSpring
-from harness.core.springs import CubicSpring, SeriesChain
+from harness.core.springs import CubicSpring, SeriesChain, junction_balance, junction_frequency
 from harness.outputs.scenes import OscillatorScene, log_scene_oscillator
 from harness.runs.oscillator import predicted_junction_inertia_error
 from harness.solvers.msm import oscillator as msm
@@ -106,7 +106,7 @@ def test_the_junction_balance_of_two_springs_is_the_papers():
     # finite differences of r1: central differences with step 1e-5 are accurate to O(1e-10) here.
     chain = PRESETS["fig2a"].params.chain
     x = np.linspace(-1.3, 1.3, 11)
-    balance = equations.junction_balance(chain, x)
+    balance = junction_balance(chain, x)
     z1, z2 = chain.elongations(balance.force)
     np.testing.assert_array_equal(balance.positions[0], z1)
     np.testing.assert_allclose(z1 + z2, x, rtol=0.0, atol=8 * np.finfo(float).eps)
@@ -114,12 +114,12 @@ def test_the_junction_balance_of_two_springs_is_the_papers():
     g1, g2 = 1.0 / (c1 * spring1.slope(z1)), 1.0 / (c2 * spring2.slope(z2))
     np.testing.assert_allclose(balance.sensitivities[0], g1 / (g1 + g2), rtol=4 * np.finfo(float).eps)
     step = 1e-5
-    ahead, behind = equations.junction_balance(chain, x + step), equations.junction_balance(chain, x - step)
+    ahead, behind = junction_balance(chain, x + step), junction_balance(chain, x - step)
     derivative = (ahead.sensitivities[0] - behind.sensitivities[0]) / (2 * step)
     np.testing.assert_allclose(balance.curvatures[0], derivative, rtol=0.0, atol=1e-8)
     turning = exact.turning_point(chain, x0=0.9, v0=0.0)
     kappa = [c * s.slope(z) for c, s, z in zip(chain.stiffnesses, chain.springs, turning.elongations)]
-    assert equations.junction_frequency(chain, turning.elongations, mu=1e-4) == math.sqrt((kappa[0] + kappa[1]) / 1e-4)
+    assert junction_frequency(chain, turning.elongations, mu=1e-4) == math.sqrt((kappa[0] + kappa[1]) / 1e-4)
 
 
 @pytest.mark.parametrize("preset", ["fig2a", "fig2b"])
@@ -210,8 +210,8 @@ def test_the_step_follows_the_stiffest_point_of_the_motion(alpha):
     chain = SeriesChain.cubic((2.0, 2.0), (alpha, 0.0))
     turning = exact.turning_point(chain, x0=0.5, v0=0.0)
     timestep = choose_timestep(chain, turning, MujocoOptions(mu=1e-3))
-    at_rest = equations.junction_frequency(chain, (0.0, 0.0), mu=1e-3)
-    at_turning = equations.junction_frequency(chain, turning.elongations, mu=1e-3)
+    at_rest = junction_frequency(chain, (0.0, 0.0), mu=1e-3)
+    at_turning = junction_frequency(chain, turning.elongations, mu=1e-3)
     # A softening spring is stiffest at rest, a hardening one at the turning point.
     assert timestep.omega_j_max == (at_rest if alpha < 0.0 else at_turning)
     assert (at_rest > at_turning) == (alpha < 0.0)

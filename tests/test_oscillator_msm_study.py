@@ -3,7 +3,7 @@
 The leading b0^4 coefficient C of the period error of (33) against measured errors at small b0
 is tested in ``tests/test_period_coefficient.py``; here: the corrected period T33 / (1 + C b0^4)
 (`asymptotics.improved_period`) is O(b0^6), the waveform of (29)-(30) is O(b0^4), the fold mask
-is `fold_amplitude`'s, and each section builds.
+is `fold_amplitude`'s, and each section of the session's quick report has its figures.
 """
 
 import json
@@ -14,8 +14,6 @@ import numpy as np
 import pytest
 
 from harness.core.errors import ParameterError, ScenarioError
-from harness.report import oscillator_msm as report
-from harness.report.section import Context
 from harness.runs.api import prepare
 from harness.runs.scenario import resolve_scenarios
 from harness.solvers.msm import oscillator as msm
@@ -157,19 +155,13 @@ def _plain(value):
     return value
 
 
-@pytest.mark.parametrize(
-    ("build", "key"),
-    [
-        (report.build_fig3, "fig3"),
-        (report.build_fig4, "fig4"),
-        (report.build_msm_validity, "msm_validity_oscillator"),
-    ],
-)
-def test_each_section_builds_in_quick_mode(tmp_path, build, key):
-    section = build(Context(out=tmp_path, quick=True, executor=None))
+@pytest.mark.parametrize("key", ["fig3", "fig4", "msm_validity_oscillator"])
+def test_each_section_builds_in_quick_mode(quick_report, key):
+    # The section as `harness validate --quick` built it (conftest's session report).
+    section = quick_report.section(key)
     assert section.key == key and section.body.strip() and section.figures
     for figure in section.figures:
-        image = matplotlib.image.imread(tmp_path / figure.file)
+        image = matplotlib.image.imread(quick_report.out / figure.file)
         assert image.ndim == 3 and image.shape[0] > 100 and np.std(image[..., :3]) > 0.05  # not blank
     text = json.dumps(_plain(dict(section.numbers)), allow_nan=False)
     assert len(text) < 30_000  # quick grids; the full run's three sections measured 99 kB together

@@ -25,7 +25,7 @@ BAD_INPUTS = [
     (["--set", "z0=0.1", "--set", "phi0=4"], "phi0", "(-pi, pi)"),
     (["--set", "z0=-1.5", "--set", "phi0=0.1"], "z0", "> -1"),
     (["--set", "w=0.49"], "initial state", "internal resonance"),
-    (["--set", "b0=0.1"], "--set name", "one of"),
+    (["--set", "b0=0.1"], "--set", "name must be one of"),
     (["--set", "w=0.7", "--set", "g=9.81"], "--set", "not both"),
     (["--variant", "fixed"], "--variant", "choose from"),
     (["--mu", "0"], "mu", "(0, 1)"),

@@ -10,8 +10,6 @@ import pytest
 from matplotlib import image
 
 import harness
-from harness.report import pendulum_msm as report
-from harness.report.section import Context
 from harness.solvers.msm.pendulum import Gammas, Variant
 from harness.studies import pendulum_msm as study
 
@@ -81,20 +79,14 @@ def _png_is_not_blank(path) -> bool:
     return pixels.ndim == 3 and float(np.std(pixels[..., :3])) > 0.01
 
 
-@pytest.mark.parametrize(
-    "build, key",
-    [(report.build_fig7_8, "fig7_8"), (report.build_pendulum_validity, "msm_validity_pendulum")],
-)
-def test_each_section_in_quick_mode_writes_its_figures_and_serialisable_numbers(build, key, tmp_path, monkeypatch):
-    # The smallest grids the axes allow (Fig. 6's point and the resonance edge are always in):
-    # the quick path itself, at test cost.
-    monkeypatch.setitem(report.FIG7_8_RESOLUTION, True, (1, 1, 1))
-    monkeypatch.setitem(report.VALIDITY_RESOLUTION, True, (1, 1))
-    section = build(Context(out=tmp_path, quick=True, executor=None))
+@pytest.mark.parametrize("key", ["fig7_8", "msm_validity_pendulum"])
+def test_each_section_in_quick_mode_writes_its_figures_and_serialisable_numbers(key, quick_report):
+    # The section as `harness validate --quick` built it (conftest's session report).
+    section = quick_report.section(key)
     assert section.key == key
     assert section.figures
     for figure in section.figures:
-        assert (tmp_path / figure.file).exists() and _png_is_not_blank(tmp_path / figure.file)
+        assert (quick_report.out / figure.file).exists() and _png_is_not_blank(quick_report.out / figure.file)
     json.loads(json.dumps(section.numbers, allow_nan=True))
     # Fig. 6's period errors are quoted in the body, formatted from the numbers.
     if key == "msm_validity_pendulum":

@@ -21,7 +21,7 @@ def test_the_fixture_checks_a_scenario_against_a_baseline_beside_the_test(pytest
     pytester.path.joinpath("case.toml").write_text(SCENARIO.replace("[run]", "[parameters]\nalpha1 = 2.0\n[run]"))
     changed = pytester.runpytest_subprocess()
     changed.assert_outcomes(failed=1)
-    changed.stdout.fnmatch_lines(["*stale baseline*"])
+    changed.stdout.fnmatch_lines(["*baseline made from another scenario*"])
 
 
 def test_a_folder_of_scenarios_is_collected_by_the_ini_option_and_no_other_toml(pytester):
@@ -48,3 +48,57 @@ def test_nothing_heavy_is_loaded():
 """
     )
     pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
+
+
+def _failures_section(result) -> str:
+    """The FAILURES section of a pytest run's output (the short summary repeats its first line)."""
+    text = result.stdout.str()
+    return text[text.index("= FAILURES =") :]
+
+
+def test_a_missing_baseline_fails_once_with_the_hint_to_regenerate(pytester):
+    pytester.makepyfile(test_user=USER_TEST)
+    pytester.path.joinpath("case.toml").write_text(SCENARIO)
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result.assert_outcomes(failed=1)
+    failures = _failures_section(result)
+    assert failures.count("baseline not found") == 1 and "--harness-regen" in failures
+    assert "During handling" not in result.stdout.str() and "Traceback" not in failures
+
+
+def test_a_scenario_error_fails_without_the_regenerate_hint(pytester):
+    pytester.makepyfile(test_user=USER_TEST)
+    pytester.path.joinpath("case.toml").write_text("format_version = 1\nsystem = [\n")  # invalid TOML
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result.assert_outcomes(failed=1)
+    failures = _failures_section(result)
+    assert "case.toml" in failures and "--harness-regen" not in failures
+    assert "During handling" not in result.stdout.str()
+
+
+def test_a_scenarios_folder_that_does_not_exist_is_a_usage_error_naming_it(pytester):
+    import pytest
+
+    pytester.makepyprojecttoml('[tool.pytest.ini_options]\nharness_scenarios = ["no_such_folder"]\n')
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    assert result.ret == pytest.ExitCode.USAGE_ERROR
+    assert "harness_scenarios" in result.stderr.str() and "no_such_folder" in result.stderr.str()
+
+
+def test_the_user_laws_ini_option_is_passed_on_to_the_scenario_loading(pytester):
+    # The opt-in reaches check_scenario (which hands it to the loading); a stand-in records it.
+    pytester.makeconftest(
+        """
+import harness.pytest_plugin as plugin
+
+def record(target, baselines, *, regen, overrides=None, allow_user_laws=False):
+    (baselines.parent / "seen.txt").write_text(repr(allow_user_laws))
+
+plugin.check_scenario = record
+"""
+    )
+    pytester.makepyfile(test_user=USER_TEST)
+    for value, seen in (("true", "True"), ("false", "False")):
+        pytester.makepyprojecttoml(f"[tool.pytest.ini_options]\nharness_allow_user_laws = {value}\n")
+        pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
+        assert pytester.path.joinpath("seen.txt").read_text() == seen

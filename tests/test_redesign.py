@@ -1,20 +1,20 @@
 """The redesign (issue 7) changed no number, and its seams hold.
 
-`tests/data/redesign_baseline.json` holds the ``--json`` summaries of four runs, and a SHA-256
-digest of every series `read_recording` returns from their recordings, saved from the tree
-before the redesign (commit 03fa5ea). Work that changes outputs on purpose lists the keys it
+`tests/data/redesign_baseline.json` holds the ``--json`` summaries of four runs, saved from the
+tree before the redesign (commit 03fa5ea, on a CPU with AVX-512), and every series
+`read_recording` returns from their recordings, every `EVERY`-th point and the last (saved
+from commit d1da6df on an AMD EPYC with AVX2; issue 16 replaced their SHA-256 digests, which
+no other CPU could match, by values). Work that changes outputs on purpose lists the keys it
 changed and re-saves the file with ``HARNESS_REGENERATE_FIXTURES=1 pytest tests/test_redesign.py``.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import pickle
 import subprocess
 import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -38,16 +38,22 @@ CASES = {
 }
 #: Fields that change from run to run (wall clock, the temporary output path).
 VOLATILE = {"wall_seconds", "recording"}
-#: Round-off fields whose sum order changed where copies of a formula merged into one: the
-#: energies of MuJoCo's samples are now summed by the one energy of each system. They may
-#: differ by a few ulp of the energy (measured: fig6 mujoco energy drift 1.6315e-13 before,
-#: 1.6320e-13 after, i.e. 5.6e-17, a quarter ulp of the energy 0.3).
-ROUND_OFF = {"energy_drift", "junction_residual", "fast_mode_amplitude"}
-ROUND_OFF_ULPS = 8
+#: Every number may move by this much of its scale, max(|number|, 1): the numbers are lengths,
+#: times and energies in the units L, 1/omega, k_e L^2, or ratios of them, so round-off in them is
+#: relative to 1 even where the number is a small difference. Measured: the largest move of a
+#: summary number between the CPU of the saved file (AVX-512) and an AMD EPYC (AVX2) is 1.7e-11
+#: (fig6 waveform_errors_relative/msm/phi; the measured periods behind it 2.5e-11 of 9.07, the
+#: least-squares period fit amplifies round-off), and of a series value, between the DOP853
+#: kernel's old BLAS-ordered and its plain stage sums, 2.5e-15 (fig2b reference x). 1e-9 is 60x
+#: the first, and 1000x below the 1e-6 of `harness check`'s default tube.
+ROUND_OFF = 1e-9
+#: The series are saved at every EVERY-th point of their grid, and the last.
+EVERY = 40
 
 
-def _digest(values: np.ndarray) -> str:
-    return hashlib.sha256(np.ascontiguousarray(values, dtype=np.float64).tobytes()).hexdigest()
+def _sampled(values: np.ndarray) -> list[float]:
+    index = np.unique(np.append(np.arange(0, values.size, EVERY), values.size - 1))
+    return values[index].tolist()
 
 
 def _capture(name: str, tmp_path: Path, capsys) -> dict:
@@ -55,29 +61,41 @@ def _capture(name: str, tmp_path: Path, capsys) -> dict:
     assert main(["run", *CASES[name], "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     contents = read_recording(next(out.glob("*.rrd")))
-    digests = {
-        entity: {"tau": _digest(tau), "values": _digest(values), "n": int(tau.size)}
+    series = {
+        entity: {"n": int(tau.size), "tau": _sampled(tau), "values": _sampled(values)}
         for entity, (tau, values) in sorted(contents.series.items())
     }
-    return {"summary": summary, "series_sha256": digests}
+    return {"summary": summary, "series": series}
+
+
+def _linear(path: str, values: np.ndarray) -> np.ndarray:
+    """The recorded values in the units of their signal: the error series hold log10 |error|."""
+    return 10.0**values if path.removeprefix("/series/").startswith("/errors/") else values
 
 
 def _differences(before, after, path: str = "") -> list[str]:
-    """Every leaf where ``after`` differs from ``before``, round-off fields within their ulps."""
+    """Every leaf where ``after`` differs from ``before`` by more than `ROUND_OFF` of its scale."""
     if isinstance(before, dict):
         if set(before) != set(after):
             return [f"{path}: keys {sorted(set(before) ^ set(after))}"]
         return [d for key in before if key not in VOLATILE for d in _differences(before[key], after[key], f"{path}/{key}")]
+    if isinstance(before, list) and before and all(isinstance(b, float) for b in before):
+        if len(before) != len(after):
+            return [f"{path}: length {len(before)} != {len(after)}"]
+        old, new = _linear(path, np.array(before)), _linear(path, np.array(after, dtype=float))
+        scale = max(float(np.max(np.abs(old))), 1.0)
+        worst = int(np.argmax(np.abs(new - old)))
+        if abs(new[worst] - old[worst]) <= ROUND_OFF * scale:
+            return []
+        return [f"{path}[{worst}]: {old[worst]!r} != {new[worst]!r} (scale {scale:.3g})"]
     if isinstance(before, list):
         if len(before) != len(after):
             return [f"{path}: length {len(before)} != {len(after)}"]
         return [d for i, (b, a) in enumerate(zip(before, after)) for d in _differences(b, a, f"{path}[{i}]")]
     if before == after:
         return []
-    if any(f"/{field}" in path for field in ROUND_OFF) and isinstance(before, float) and isinstance(after, float):
-        # A few ulp of the energy (order 1 here), not of the tiny drift itself.
-        if abs(after - before) <= ROUND_OFF_ULPS * np.spacing(1.0):
-            return []
+    if isinstance(before, float) and isinstance(after, float) and abs(after - before) <= ROUND_OFF * max(abs(before), 1.0):
+        return []
     return [f"{path}: {before!r} != {after!r}"]
 
 
@@ -87,7 +105,7 @@ def baseline() -> dict:
 
 
 @pytest.mark.parametrize("name", list(CASES))
-def test_redesign_changed_no_number_and_no_recorded_series(name, baseline, tmp_path, capsys):
+def test_redesign_changed_no_number_and_no_recorded_series_beyond_round_off(name, baseline, tmp_path, capsys):
     saved = baseline["cases"][name]
     if baseline["versions"] != library_versions():
         pytest.skip(f"baseline saved under {baseline['versions']}, running {library_versions()}: numbers may differ")
@@ -95,10 +113,29 @@ def test_redesign_changed_no_number_and_no_recorded_series(name, baseline, tmp_p
     assert _differences(saved, current) == []
 
 
+def test_a_number_moved_beyond_round_off_is_reported(baseline):
+    # The rule above must be able to fail: a summary number and a series value moved by 10x the
+    # tolerance of their scale.
+    saved = baseline["cases"]["fig2b"]
+    moved = json.loads(json.dumps(saved))
+    moved["summary"]["period"]["exact"] += 10 * ROUND_OFF * max(abs(moved["summary"]["period"]["exact"]), 1.0)
+    moved["series"]["/signals/x/base/reference"]["values"][3] += 10 * ROUND_OFF
+    # An error series holds log10 |error|: moved in the error itself, not in its logarithm.
+    errors = moved["series"]["/errors/x/overlay/mujoco"]["values"]
+    errors[5] = float(np.log10(10.0 ** errors[5] + 10 * ROUND_OFF))
+    errors[6] = float(np.log10(10.0 ** errors[6] + 0.1 * ROUND_OFF))  # within round-off: not reported
+    found = _differences(saved, moved)
+    assert [d.split(":")[0] for d in found] == [
+        "/series//errors/x/overlay/mujoco/values[5]",
+        "/series//signals/x/base/reference/values[3]",
+        "/summary/period/exact",
+    ]
+
+
 @pytest.mark.skipif(not os.environ.get("HARNESS_REGENERATE_FIXTURES"), reason="set HARNESS_REGENERATE_FIXTURES=1")
 def test_regenerate_baseline(tmp_path, capsys):
     cases = {name: _capture(name, tmp_path, capsys) for name in CASES}
-    BASELINE.write_text(json.dumps({"versions": library_versions(), "cases": cases}, indent=1, sort_keys=True) + "\n")
+    BASELINE.write_text(json.dumps({"versions": library_versions(), "every": EVERY, "cases": cases}, indent=1, sort_keys=True) + "\n")
 
 
 def test_import_layers_contract_holds():
@@ -138,7 +175,7 @@ def test_python_api_refuses_bad_input_with_the_field_named():
         harness.run("fig2a", overrides={"lam": -1})
     with pytest.raises(harness.core.errors.OptionError, match="variant must be one of printed, corrected"):
         harness.run("fig6", variant="typo")
-    with pytest.raises(harness.core.errors.OptionError, match="options of oscillator must be among msm_order"):
+    with pytest.raises(harness.core.errors.OptionError, match="keywords of a run of the oscillator must be among overrides, .*, msm_order, got variant"):
         harness.run("fig2a", variant="printed")
 
 
@@ -180,15 +217,3 @@ def test_chain_takes_any_law_that_satisfies_the_spring_law_protocol():
     assert period == pytest.approx(2.0 * np.pi, rel=1e-13)
 
 
-def test_a_built_wheel_ships_the_mjcf_models(tmp_path):
-    # A plain `pip install .` installs the wheel: the models must be inside it, next to the code.
-    # (No build isolation: the test extra brings a setuptools with bdist_wheel; no download.)
-    result = subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path), str(ROOT)],
-        capture_output=True,
-        text=True,
-    )
-    assert result.returncode == 0, result.stderr
-    with zipfile.ZipFile(next(tmp_path.glob("harness-*.whl"))) as wheel:
-        names = set(wheel.namelist())
-    assert {"harness/models/oscillator.xml", "harness/models/pendulum.xml"} <= names

@@ -13,7 +13,9 @@ import numba
 import numpy as np
 import pytest
 
+from harness.cli import main
 from harness.core import example_laws
+from harness.core.chain_spec import parse_spring
 from harness.core.errors import ParameterError
 from harness.core.laws import (
     FunctionSpring,
@@ -177,7 +179,7 @@ def test_a_non_monotone_polynomial_states_where_it_is_increasing():
     [
         (lambda: PolynomialSpring((0.1, 1.0)), "a_0 must be 0"),
         (lambda: FunctionSpring.from_expression("1 + z"), r"f\(0\) = 0"),
-        (lambda: FunctionSpring.from_expression("z + k*z**3"), "must depend on z only"),
+        (lambda: FunctionSpring.from_expression("z + k*z**3"), "must not contain the name 'k'"),
         (lambda: FunctionSpring.from_import_path("harness.core.example_laws:nothing", FENE[1]), "importable"),
         (lambda: FunctionSpring.from_import_path("fene", FENE[1]), "'module:function'"),
     ],
@@ -202,10 +204,111 @@ def _uncompilable(z: float) -> float:
     return z * len(object.__repr__(z)) / len(object.__repr__(z))
 
 
-def test_a_law_numba_cannot_compile_is_refused_for_native_use():
-    law = FunctionSpring(_uncompilable, example_laws.tanh_like_slope)
-    with pytest.raises(ParameterError, match="must be a function numba can compile"):
+def _unit_slope(z: float) -> float:
+    return 1.0
+
+
+def _importing(z: float) -> float:
+    """f = z, through an import numba has no bytecode for (its UnsupportedBytecodeError is no NumbaError)."""
+    import math
+
+    return math.fabs(1.0) * z
+
+
+@pytest.mark.parametrize("force", [_uncompilable, _importing])
+def test_a_law_numba_cannot_compile_is_refused_naming_the_function(force):
+    law = FunctionSpring(force, _unit_slope)
+    with pytest.raises(ParameterError, match=rf"{force.__name__} must be a function numba can compile") as refused:
         law.native_functions()
+    assert refused.value.field == "springs"
+
+
+def _exploding(z: float) -> float:
+    raise RuntimeError("my law exploded")
+
+
+def test_a_user_law_that_raises_is_refused_naming_the_law_the_function_and_its_message():
+    with pytest.raises(ParameterError, match=r"spring law mine: its force function test_spring_laws\._exploding raised "
+                       r"RuntimeError: my law exploded \(at z = 0\.0\)") as refused:
+        FunctionSpring(_exploding, _unit_slope, name="mine")
+    assert refused.value.field == "springs"
+
+
+def _complex_force(z: float) -> complex:
+    return z + 1j * z**3
+
+
+def test_a_user_law_with_complex_values_is_refused_as_not_real():
+    with pytest.raises(ParameterError, match="must be real"):
+        FunctionSpring(_complex_force, _unit_slope)
+
+
+def _cubic_half(z: float) -> float:
+    return z + 0.5 * z**3
+
+
+def _wrong_slope(z: float) -> float:
+    return 5.0
+
+
+def _cubic_half_slope(z: float) -> float:
+    return 1.0 + 1.5 * z**2
+
+
+def test_a_slope_that_is_not_the_derivative_of_the_force_is_refused_with_both_values():
+    # f = z + 0.5 z^3 with f' given as 5: off by ~4 at every point, the tolerance is ~1e-9.
+    with pytest.raises(ParameterError, match=r"at z = -0\.0123 the slope function .*_wrong_slope gives 5\.0, a central "
+                       r"difference of the force function .*_cubic_half 1\.0002") as refused:
+        FunctionSpring(_cubic_half, _wrong_slope)
+    assert refused.value.field == "springs"
+    # The true slope passes; so do laws with a pole near or at a checked point (FENE; a pole at
+    # 0.8765, where the difference resolves nothing and gives no verdict), and a formula that
+    # rounds on the unit scale rather than on |f| (exp(z) - 1 near 0).
+    FunctionSpring(_cubic_half, _cubic_half_slope)
+    FunctionSpring.from_import_path(*FENE)
+    for expression in ("z/(1 - z/0.8765)**2", "exp(z) - 1", "tanh(50*z)", "1e-8*z + 1e-8*z**3"):
+        FunctionSpring.from_expression(expression)
+
+
+def test_a_slope_off_by_one_part_in_a_million_is_refused():
+    # The difference's own error bound (truncation + round-off) is ~1e-10 relative here, so a
+    # slope wrong in the sixth digit cannot hide in it.
+    with pytest.raises(ParameterError, match="derivative of its force"):
+        FunctionSpring(_cubic_half, lambda z: _cubic_half_slope(z) * (1.0 + 1e-6))
+
+
+@pytest.mark.parametrize(
+    "expression, unsupported",
+    [("z + sqrt(z**2)*z", "Abs"), ("z + sqrt(z**2)", "Abs")],
+)
+def test_an_expression_not_smooth_at_zero_is_refused_naming_what_is_unsupported(expression, unsupported):
+    # sqrt(z**2) is Abs(z) for real z; its derivatives bring sign and DiracDelta, which cannot run.
+    with pytest.raises(ParameterError, match=rf"must be smooth at 0 .*got {unsupported}"):
+        FunctionSpring.from_expression(expression)
+
+
+@pytest.mark.parametrize(
+    "expression, message",
+    [
+        ("z + Abs(z)*z", r"the function 'Abs' \(it must be smooth at 0\)"),
+        ("z + I*z**3", r"the name 'I' \(it must be real\)"),
+        ("z + 1j*z**3", r"the complex number '1j' \(it must be real\)"),
+        ("z + sqrt(-1)*z**3", r"'sqrt\(-1\)', which is not a finite real number"),
+        ("z^3", r"use \*\* for powers"),
+    ],
+)
+def test_an_expression_outside_the_smooth_real_grammar_is_refused_naming_the_token(expression, message):
+    with pytest.raises(ParameterError, match=message) as refused:
+        FunctionSpring.from_expression(expression)
+    assert refused.value.field == "springs"
+
+
+def test_an_expression_law_uses_pi_and_smooth_functions_and_keeps_its_numbers():
+    law = FunctionSpring.from_expression("z + 0.1*z**3 + atan(z)**3/pi")
+    for z in (0.3, -1.2):
+        assert law.force(z) == pytest.approx(z + 0.1 * z**3 + math.atan(z) ** 3 / math.pi, rel=4 * EPS)
+    # A float literal is the double Python reads: 0.1 is exactly float 0.1 in the law.
+    assert law.force(1.0) == pytest.approx(1.0 + 0.1 + math.atan(1.0) ** 3 / math.pi, rel=2 * EPS)
 
 
 def test_user_laws_pickle_for_process_pools():
@@ -228,3 +331,72 @@ def test_a_plain_protocol_law_is_taken_as_increasing_everywhere_and_not_odd():
 
     assert isinstance(Plain(), SpringLaw) and not isinstance(Plain(), MonotoneSpringLaw)
     assert monotone_range(Plain()) == (-math.inf, math.inf) and not is_odd(Plain())
+
+
+# --- the same refusals through the command line: exit 2, one line, no output (issue 15 rows 4-8) --
+
+
+@pytest.mark.parametrize(
+    "spring, words",
+    [
+        # Row 4: increasing, but Abs is not smooth at 0 (its derivatives are sign and DiracDelta).
+        ("expression:k=1,f=z+Abs(z)*z", ("'Abs'", "smooth at 0")),
+        ("expression:k=1,f=z+sqrt(z**2)*z", ("smooth at 0", "Abs")),
+        # Row 5: a complex law.
+        ("expression:k=1,f=z+I*z**3", ("'I'", "must be real")),
+        # Row 6: a user law that raises: the law, the function and its message.
+        ("user:k=1,force=test_spring_laws:_exploding,slope=test_spring_laws:_unit_slope",
+         ("test_spring_laws:_exploding", "test_spring_laws._exploding", "RuntimeError: my law exploded")),
+        # Row 7: numba cannot compile it (UnsupportedBytecodeError, which is not a NumbaError).
+        ("user:k=1,force=test_spring_laws:_importing,slope=test_spring_laws:_unit_slope",
+         ("test_spring_laws._importing", "must be a function numba can compile")),
+        # Row 8: force z + 0.5 z^3 with slope 5.
+        ("user:k=1,force=test_spring_laws:_cubic_half,slope=test_spring_laws:_wrong_slope",
+         ("_wrong_slope gives 5.0", "derivative of its force")),
+    ],
+)
+def test_a_bad_law_on_the_command_line_is_one_line_and_exit_2(spring, words, tmp_path, capsys):
+    out = tmp_path / "out"
+    arguments = ["run", "oscillator", "--spring", spring, "--spring", "linear:k=1", "--set", "z0=0.1", "--set", "v0=0",
+                 "--periods", "1", "--out", str(out)]
+    assert main(arguments) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("harness: error: "), captured.err
+    assert all(word in lines[0] for word in words), lines[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "text, f, L0",
+    [
+        ("expression:k=1,f=z+0.1*z**3,L0=0.5", "z+0.1*z**3", 0.5),
+        ("expression:k=1, f = atan(z) + z**3 , L0=0.5", "atan(z) + z**3", 0.5),
+        ("expression:k=1,f=z+0.1*z**3,", "z+0.1*z**3", None),
+    ],
+)
+def test_a_comma_splits_spring_entries_only_before_the_next_key(text, f, L0):
+    spring = parse_spring(text)
+    assert spring.value("f") == f and spring.L0 == L0
+
+
+def test_a_comma_inside_a_call_is_not_a_new_entry():
+    # atan(z, 1) stays one formula, which the grammar then refuses for its two arguments.
+    with pytest.raises(ParameterError, match=r"the call 'atan\(z, 1\)' \(atan\(\) takes one argument") as refused:
+        parse_spring("expression:k=1,f=atan(z, 1),L0=0.5")
+    assert refused.value.field == "springs"
+    with pytest.raises(ParameterError, match=r"spring k must be given .*got only f, L0") as refused:
+        parse_spring("expression:f=z,L0=0.5")
+    assert "--spring" not in str(refused.value)
+
+
+def _right_near_zero(z: float) -> float:
+    """The slope of _cubic_half for |z| < 1, and wrong (by 1) beyond: only a check out there sees it."""
+    return _cubic_half_slope(z) + (1.0 if abs(z) > 1.0 else 0.0)
+
+
+def test_a_slope_wrong_only_far_out_is_refused_where_the_motion_goes():
+    law = FunctionSpring(_cubic_half, _right_near_zero)  # right at every construction point (|z| < 1)
+    law.check_slope([0.3, -0.7])
+    with pytest.raises(ParameterError, match=r"at z = 1\.5 the slope function .*_right_near_zero gives 5\.375, a central difference .* 4\.375"):
+        law.check_slope([0.3, 1.5])

@@ -17,6 +17,7 @@ import zipfile
 from pathlib import Path
 
 import mujoco
+import numpy as np
 import pytest
 from markdown_it import MarkdownIt
 
@@ -145,9 +146,22 @@ def test_every_figure_measure_returns_is_documented(monkeypatch):
     monkeypatch.setattr(bench, "reference_versus_ida", lambda: solvers)
     monkeypatch.setattr(bench, "recording_throughput", lambda samples: 1e5)
     monkeypatch.setattr(bench, "check_speedup", lambda: 1.8)
+    monkeypatch.setattr(bench, "user_law_ratio", lambda: 0.99)
+    speedups = {"mujoco_batch_speedup_2_over_1": 1.8, "reference_sweep_speedup_2_over_1": 1.85}
+    monkeypatch.setattr(bench, "sweep_speedups", lambda: dict(speedups))
     figures = bench.measure()
     assert list(figures) == list(bench.FIGURES)
     assert figures["reference_speedup_vs_ida"] == 16.0
+
+
+def test_without_the_ida_extra_the_bench_skips_its_figures_with_the_install_hint(monkeypatch, capsys):
+    import importlib.util
+
+    real_find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "sksundae" else real_find_spec(name, *a))
+    monkeypatch.setattr(bench, "reference_versus_ida", lambda: pytest.fail("IDA was run without its extra"))
+    assert bench._ida_figures() == {}
+    assert "pip install 'harness[ida]'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("as_json", [False, True])
@@ -182,8 +196,12 @@ def test_negative_numbers_reach_the_range_check(system, arguments, message, tmp_
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1, captured.err
     assert lines[0].startswith(f"harness: error: {message}"), lines[0]
+    # The command line names the flag that set the field, after the message.
+    flag = arguments[0] if arguments[0] != "--set" else f"--set {arguments[1].split('=')[0]}"
+    assert lines[0].endswith(f" ({flag})"), lines[0]
     value = float(arguments[1].split("=")[-1])
-    assert lines[0].endswith(f", got {value}") or lines[0].endswith(f", got {value:g}"), lines[0]
+    message_ = lines[0].removesuffix(f" ({flag})")
+    assert message_.endswith(f", got {value}") or message_.endswith(f", got {value:g}"), lines[0]
     assert "expected one argument" not in captured.err and "Traceback" not in captured.err
     assert captured.out == "" and not out.exists()
 
@@ -401,3 +419,12 @@ def test_plain_pip_install_of_the_tree_loads_the_models_from_site_packages(sourc
 def test_an_editable_install_loads_the_models_from_the_top_level_folder(source_copy, tmp_path):
     python, _ = _install(source_copy, tmp_path / "venv", editable=True)
     _assert_installed_from(_probe(python, tmp_path), source_copy / "models")
+
+
+def test_a_missing_ida_says_how_to_install_the_extra(monkeypatch):
+    from harness.solvers.reference.ida import solve_oscillator_ida
+    from harness.systems.oscillator.params import PRESETS
+
+    monkeypatch.setitem(sys.modules, "sksundae.ida", None)  # what an environment without it imports
+    with pytest.raises(ModuleNotFoundError, match=r"pip install 'harness\[ida\]'"):
+        solve_oscillator_ida(PRESETS["fig2a"].params, x0=0.1, v0=0.0, t_eval=np.linspace(0.0, 1.0, 3))

@@ -1,8 +1,9 @@
 """The tiny junction mass (issue 10, section 6): MuJoCo batches, the error against mu, and MuJoCo
 corrected to the goal of <= 1e-5 of the amplitude over the oscillator presets' full duration.
 
-The study runs once (quick resolution, the corrections always at full duration) and every test
-reads it; the report test draws that same study.
+The study runs once, in the session's quick report (conftest's ``quick_report``: quick
+resolution, the corrections always at full duration), and every test reads its numbers and
+figures there.
 """
 
 import dataclasses
@@ -16,7 +17,6 @@ import pytest
 from harness.core.errors import OptionError
 from harness.outputs.recording import read_recording
 from harness.report import tiny_mass as report
-from harness.report.section import Context
 from harness.solvers.mujoco.batch import run_batch
 from harness.solvers.mujoco.options import Integrator, MujocoOptions, Stiffness
 from harness.solvers.mujoco.oscillator import oscillator_job
@@ -25,8 +25,9 @@ from harness.studies import tiny_mass as study
 
 
 @pytest.fixture(scope="module")
-def quick_study():
-    return study.tiny_mass_study(study.QUICK, threads=2)
+def quick_study(quick_report):
+    """The numbers of `study.tiny_mass_study` at `study.QUICK`, as the quick report's section has them."""
+    return quick_report.section(report.KEY).numbers
 
 
 def _jobs():
@@ -108,37 +109,38 @@ def test_richardson_weights_cancel_the_low_powers_of_mu():
 
 
 def test_mujoco_error_is_proportional_to_mu_with_slope_one(quick_study):
-    for sweep in quick_study.mass:
+    assert [p["mu"] for p in quick_study["mass_sweeps"]["fig2a"]["points"]] == list(study.QUICK.mus)
+    for preset, sweep in quick_study["mass_sweeps"].items():
         # First order in mu; O(mu^2) bends the line by ~mu <S> at mu = 1e-2. Measured (quick,
         # 3 periods, mu = 1e-2 ... 1e-4): fig2a 0.99936, fig2b 1.00027, fig6 0.99865.
-        assert sweep.slope == pytest.approx(1.0, abs=3e-3), sweep.preset
-        for point in sweep.points:
-            if sweep.system == "oscillator":
+        assert sweep["slope"] == pytest.approx(1.0, abs=3e-3), preset
+        for point in sweep["points"]:
+            if sweep["system"] == "oscillator":
                 # The first-order law: measured / law 0.99841 ... 1.00114 (same runs).
-                assert point.error == pytest.approx(point.predicted, rel=3e-3), (sweep.preset, point.mu)
+                assert point["error"] == pytest.approx(point["predicted"], rel=3e-3), (preset, point["mu"])
             else:
-                assert math.isnan(point.predicted)
+                assert math.isnan(point["predicted"])
 
 
 def test_timestep_error_has_each_integrators_order_and_the_limits_hold(quick_study):
-    sweep = quick_study.steps
+    sweep = quick_study["step_sweep"]
     # Measured (fig2a, mu = 1e-3, 3 periods): RK4 3.86, Euler and implicitfast 1.01 (identical:
     # no damping for implicitfast to treat implicitly).
-    assert sweep.orders["rk4"] == pytest.approx(4.0, abs=0.3)
-    assert sweep.orders["euler"] == pytest.approx(1.0, abs=0.1)
-    euler = [p for p in sweep.points if p.integrator == "euler"]
-    implicit = [p for p in sweep.points if p.integrator == "implicitfast"]
-    assert [(p.h, p.error) for p in euler] == [(p.h, p.error) for p in implicit]
-    for point in sweep.points:
+    assert sweep["orders"]["rk4"] == pytest.approx(4.0, abs=0.3)
+    assert sweep["orders"]["euler"] == pytest.approx(1.0, abs=0.1)
+    euler = [p for p in sweep["points"] if p["integrator"] == "euler"]
+    implicit = [p for p in sweep["points"] if p["integrator"] == "implicitfast"]
+    assert euler and [(p["h"], p["error"]) for p in euler] == [(p["h"], p["error"]) for p in implicit]
+    for point in sweep["points"]:
         # Under the limit every run stays bounded; at 1.05 times it every one diverges.
-        assert (point.diverged_at is not None) == (point.fraction > 1.0), point
+        assert (point["diverged_at"] is not None) == (point["fraction"] > 1.0), point
 
 
 @pytest.mark.parametrize("preset", study.OSCILLATOR_PRESETS)
 def test_corrected_mujoco_meets_the_goal_at_the_oscillator_presets(quick_study, preset):
-    (correction,) = [c for c in quick_study.corrections if c.preset == preset]
-    assert correction.mu == study.GOAL_MU == 1e-3 and correction.periods == study.GOAL_PERIODS == 10
-    errors = correction.errors
+    correction = quick_study["corrections"][preset]
+    assert correction["mu"] == study.GOAL_MU == 1e-3 and correction["periods"] == study.GOAL_PERIODS == 10
+    errors = correction["errors"]
     # Measured at mu = 1e-3 over 10 periods: Richardson-3 2.3e-7 (fig2a), 3.9e-10 (fig2b); warped
     # 2.6e-6, 7.8e-8; rescaled 1.17e-5, 1.9e-6.
     assert errors[study.RICHARDSON3] <= study.GOAL
@@ -146,40 +148,36 @@ def test_corrected_mujoco_meets_the_goal_at_the_oscillator_presets(quick_study, 
     # Raw MuJoCo is far from it, and the timestep is not what the corrections leave: halving
     # it changes every source by at most 4.6e-10 (fig2a), 3.7e-10 (fig2b) (measured).
     assert errors[study.MUJOCO] > 50 * study.GOAL
-    assert max(correction.timestep_errors.values()) < 1e-3 * study.GOAL
+    assert max(correction["timestep_errors"].values()) < 1e-3 * study.GOAL
     if preset == "fig2b":
         assert errors[study.RESCALED] <= study.GOAL
     else:
         # The goal is missed here by the uniform rescaling: 1.169e-5 (measured), 9.99e-6 of it in
         # the first period already, a waveform error the x-dependent inertia makes, not drift.
         assert errors[study.RESCALED] == pytest.approx(1.169e-5, rel=0.02)
-        assert correction.first_period_errors[study.RESCALED] > 0.8 * errors[study.RESCALED]
+        assert correction["first_period_errors"][study.RESCALED] > 0.8 * errors[study.RESCALED]
         # Two runs leave "about 1e-4" (the issue): measured 1.40e-4.
         assert errors[study.RICHARDSON2] == pytest.approx(1.4e-4, rel=0.05)
 
 
 def test_richardson_at_the_pendulum_removes_the_junction_error(quick_study):
-    (correction,) = [c for c in quick_study.corrections if c.system == "pendulum"]
+    (correction,) = [c for c in quick_study["corrections"].values() if c["system"] == "pendulum"]
+    errors = correction["errors"]
     # Measured at fig6, mu = 1e-3, 10 swings: raw 1.17e-2, two runs 3.4e-5 (2.9e-3 of raw), three
     # 3.5e-8 (1.0e-3 of two), the step's own part 1.6e-9.
-    assert correction.errors[study.MUJOCO] > 1e-2
-    assert correction.errors[study.RICHARDSON2] < 1e-2 * correction.errors[study.MUJOCO]
-    assert correction.errors[study.RICHARDSON3] < 1e-2 * correction.errors[study.RICHARDSON2]
-    assert max(correction.timestep_errors.values()) < 0.1 * correction.errors[study.RICHARDSON3]
-    assert study.RESCALED not in correction.errors  # no law for the pendulum
+    assert errors[study.MUJOCO] > 1e-2
+    assert errors[study.RICHARDSON2] < 1e-2 * errors[study.MUJOCO]
+    assert errors[study.RICHARDSON3] < 1e-2 * errors[study.RICHARDSON2]
+    assert max(correction["timestep_errors"].values()) < 0.1 * errors[study.RICHARDSON3]
+    assert study.RESCALED not in errors  # no law for the pendulum
 
 
-def test_build_tiny_mass_quick_draws_and_records_the_study(quick_study, tmp_path, monkeypatch):
-    def reuse(config, **_):
-        assert config is study.QUICK
-        return quick_study
-
-    monkeypatch.setattr(study, "tiny_mass_study", reuse)
-    section = report.build_tiny_mass(Context(out=tmp_path, quick=True, executor=None, threads=2))
+def test_the_quick_section_draws_and_records_the_study(quick_report):
+    section = quick_report.section(report.KEY)
     assert section.key == "tiny_mass"
     assert len(section.figures) == 3
     for figure in section.figures:
-        image = matplotlib.image.imread(tmp_path / figure.file)
+        image = matplotlib.image.imread(quick_report.out / figure.file)
         # Not blank: a drawn plot has many distinct colours and varies over the image.
         assert image.shape[0] > 100 and np.std(image[..., :3]) > 0.05, figure.file
         assert len(np.unique(image[..., :3].reshape(-1, 3), axis=0)) > 50, figure.file
@@ -188,7 +186,7 @@ def test_build_tiny_mass_quick_draws_and_records_the_study(quick_study, tmp_path
     (missed,) = [g for g in section.goals if not g.met]
     assert "rescaled" in missed.name and missed.name.endswith("fig2a")
     (recording,) = section.recordings
-    contents = read_recording(tmp_path / recording)
+    contents = read_recording(quick_report.out / recording)
     for source in ("reference", study.MUJOCO, *study.CORRECTED):
         assert f"/signals/x/{'base' if source == 'reference' else 'overlay'}/{source}" in contents.series
     fig2a = section.numbers["corrections"]["fig2a"]["errors"]

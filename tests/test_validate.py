@@ -1,18 +1,23 @@
 """`harness validate` (issue 10): the report's assembly, its sweeps' executors and a clean Ctrl-C.
 
-The full `--quick` report is built once per session (`quick_report`), through the CLI, and every
-test of its contents reads that folder.
+The full `--quick` report is built once per session, through the CLI (the ``quick_report``
+fixture of conftest.py), and every test of its contents reads that folder; the section test
+files read their sections' numbers and figures from it too.
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
+import queue
+import shutil
 import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -23,21 +28,11 @@ from harness.cli import main
 from harness.outputs.snapshot import read_png
 from harness.report.errata import errata_items, errata_text
 from harness.report.section import Context, Section
-from harness.report.validate import SECTIONS, validate
+from harness.report.validate import SECTIONS, snapshot_name, validate
 from harness.report.time_histories import run_case
 from harness.studies.sweep import local_pool, sweep
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-@pytest.fixture(scope="module")
-def quick_report(tmp_path_factory):
-    # Without the viewer snapshots (about 20 s each, 7 recordings): the snapshot path is tested
-    # on one recording below.
-    out = tmp_path_factory.mktemp("report") / "quick"
-    status = main(["validate", "--quick", "--out", str(out), "--no-snapshots"])
-    assert status == 0
-    return out
 
 
 #: The report's sections (issue 10, "Sections of the report", 1 to 7).
@@ -48,8 +43,8 @@ SECTION_KEYS = {
 
 
 def test_quick_report_has_every_section_figure_and_parsable_json(quick_report):
-    report = json.loads((quick_report / "report.json").read_text())
-    markdown = (quick_report / "report.md").read_text()
+    report = json.loads((quick_report.out / "report.json").read_text())
+    markdown = (quick_report.out / "report.md").read_text()
     sections = report["sections"]
     assert set(sections) == SECTION_KEYS and len(SECTIONS) == len(SECTION_KEYS)
     for key, section in sections.items():
@@ -57,19 +52,29 @@ def test_quick_report_has_every_section_figure_and_parsable_json(quick_report):
         assert section["wall_seconds"] >= 0.0
         for figure in section["figures"]:
             assert f"]({figure['file']})" in markdown
-            image = read_png(quick_report / figure["file"])
+            image = read_png(quick_report.out / figure["file"])
             # Not blank: a plot has at least a few distinct colours over a sizeable area.
             assert image.shape[0] > 100 and image.shape[1] > 100, figure["file"]
             assert len(np.unique(image.reshape(-1, image.shape[-1]), axis=0)) > 20, figure["file"]
             assert image.std() > 5.0, figure["file"]
         for recording in section["recordings"]:
-            assert (quick_report / recording).stat().st_size > 10_000
+            assert (quick_report.out / recording).stat().st_size > 10_000
     assert report["snapshot_note"] in markdown
 
 
 def test_quick_report_says_the_snapshots_were_not_asked_for(quick_report):
-    report = json.loads((quick_report / "report.json").read_text())
+    report = json.loads((quick_report.out / "report.json").read_text())
     assert report["snapshots"] == [] and report["snapshot_note"].startswith("snapshots skipped: not asked for")
+
+
+def test_the_command_prints_the_sections_and_goals_it_wrote(quick_report):
+    report = quick_report.report
+    met = sum(goal.met for goal in report.goals)
+    first = quick_report.stdout.splitlines()[0]
+    assert first == (
+        f"{report.out / 'report.md'}: {len(SECTIONS)} sections, {met} of {len(report.goals)} goals met; "
+        f"{report.snapshot_note}"
+    )
 
 
 def _one_recording(context: Context) -> Section:
@@ -96,6 +101,65 @@ def test_each_recording_gets_a_snapshot_or_the_report_says_why_not(tmp_path):
     assert "](synthetic.snapshot.png)" in markdown
 
 
+def _two_recordings(context: Context) -> Section:
+    for name in ("a.rrd", "b.rrd"):
+        (context.out / name).write_bytes(b"not read: the snapshots are fakes")
+    return Section(key="two", title="Two recordings", body="Two files.", recordings=("a.rrd", "b.rrd"))
+
+
+def test_the_report_takes_every_snapshot_in_one_browser_session(tmp_path, monkeypatch):
+    from harness.outputs import snapshot as snapshots
+
+    sessions, shots = [], []
+
+    @contextlib.contextmanager
+    def session():
+        sessions.append(object())
+        yield sessions[-1]
+
+    def shot(recording, png, *, every_source, session):
+        shots.append((Path(recording).name, session, every_source))
+        Path(png).write_bytes(b"png")
+        return Path(png)
+
+    monkeypatch.setattr(snapshots, "snapshot_session", session)
+    monkeypatch.setattr(snapshots, "snapshot", shot)
+    report = validate(tmp_path / "r", quick=True, jobs=1, builders=[_two_recordings], log=io.StringIO())
+    assert len(sessions) == 1
+    assert shots == [("a.rrd", sessions[0], False), ("b.rrd", sessions[0], False)]
+    assert report.snapshots == ("a.snapshot.png", "b.snapshot.png")
+
+
+@pytest.mark.slow
+def test_every_recording_of_the_quick_report_gets_a_drawn_snapshot(quick_report, tmp_path, capsys):
+    """The slow twin of the one-recording test above: the quick report's own recordings, all
+    taken in one browser session as ``harness validate`` takes them, each checked from its pixels."""
+    from harness.outputs.snapshot import BrowserUnavailable, check_playback, find_chromium, recording_layout, source_colours
+
+    try:
+        find_chromium()
+    except BrowserUnavailable as error:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"CI must have chromium (.ci/run installs it): {error}")
+        pytest.skip(str(error))
+    recordings = tuple(recording for section in quick_report.report.sections for recording in section.recordings)
+
+    def copied(context: Context) -> Section:
+        for recording in recordings:
+            shutil.copy(quick_report.out / recording, context.out / recording)
+        return Section(key="copied", title="The quick report's recordings", body="Copied.", recordings=recordings)
+
+    log = io.StringIO()
+    report = validate(tmp_path / "r", quick=True, jobs=1, builders=[copied], log=log)
+    with capsys.disabled():
+        print("\n" + log.getvalue())
+    assert len(recordings) >= 2 and report.snapshots == tuple(snapshot_name(r) for r in recordings)
+    for recording, png in zip(recordings, report.snapshots):
+        signals, sources = recording_layout(tmp_path / "r" / recording)
+        check = check_playback(tmp_path / "r" / png, colours=source_colours(sources), signals=signals, every_source=False)
+        assert check.ok, f"{png}: " + "; ".join(check.problems)
+
+
 def test_without_chromium_the_report_says_snapshots_skipped(tmp_path, monkeypatch):
     monkeypatch.setenv("HARNESS_CHROMIUM", str(tmp_path / "no-such-chromium"))
     report = validate(tmp_path / "r", quick=True, jobs=1, builders=[_one_recording], log=io.StringIO())
@@ -105,23 +169,23 @@ def test_without_chromium_the_report_says_snapshots_skipped(tmp_path, monkeypatc
 
 
 def test_quick_report_leaves_no_staging_folder(quick_report):
-    assert [p.name for p in quick_report.parent.iterdir()] == ["quick"]
+    assert [p.name for p in quick_report.out.parent.iterdir()] == ["quick"]
 
 
 def test_errata_section_has_one_row_per_item_of_the_shipped_file(quick_report):
-    report = json.loads((quick_report / "report.json").read_text())
+    report = json.loads((quick_report.out / "report.json").read_text())
     items = report["sections"]["errata"]["numbers"]["items"]
     assert [item["number"] for item in items] == list(range(1, 12))
-    markdown = (quick_report / "report.md").read_text()
+    markdown = (quick_report.out / "report.md").read_text()
     for item in errata_items(errata_text()):
         assert f"| {item.number}: " in markdown
         assert all(test in markdown for test in item.tests)
 
 
 def test_the_goals_table_lists_every_goal(quick_report):
-    report = json.loads((quick_report / "report.json").read_text())
+    report = json.loads((quick_report.out / "report.json").read_text())
     goals = [goal for section in report["sections"].values() for goal in section["goals"]]
-    markdown = (quick_report / "report.md").read_text()
+    markdown = (quick_report.out / "report.md").read_text()
     assert f"{sum(g['met'] for g in goals)} of {len(goals)} met." in markdown
     for goal in goals:
         assert goal["met"] == (goal["value"] <= goal["target"])
@@ -155,34 +219,65 @@ _INTERRUPTED_SWEEP = textwrap.dedent(
     from harness.cli import main
     from harness.studies.sweep import sweep
 
+    def take(seconds):
+        # stdout, which the command leaves empty until it succeeds: the test waits for this line.
+        print("took a point", flush=True)
+        time.sleep(seconds)
+
     def build(context):
-        print("sweeping", file=sys.stderr, flush=True)
-        sweep(time.sleep, [1.0] * 40, executor=context.executor)
+        sweep(take, [1.0] * 120, executor=context.executor)
         raise AssertionError("not interrupted")
 
-    validate.section_builders = lambda: [build]
-    sys.exit(main(["validate", "--out", sys.argv[1], "--jobs", "2", "--no-snapshots"]))
+    if __name__ == "__main__":  # workers import this file as __mp_main__ to unpickle take
+        validate.section_builders = lambda: [build]
+        sys.exit(main(["validate", "--out", sys.argv[1], "--jobs", "2", "--no-snapshots"]))
     """
 )
+#: Seconds to wait for a worker's first point, from the start of the command (its imports, the
+#: pool's forkserver): measured 30 and 44 s at a load average of 16 on 2 cores. Only a pool
+#: that never starts waits this long.
+FIRST_POINT_TIMEOUT = 180.0
+#: Seconds from Ctrl-C to the exit: measured 3.9 and 9.2 s at that load (the running points end,
+#: the pool shuts down). The 120 points of 1 s would take 60 s on 2 workers: half of that is
+#: the bound between cancelled and run out.
+CANCEL_BOUND = 30.0
+
+
+def _lines(stream) -> queue.Queue:
+    """The lines of ``stream`` as they come, read by a daemon thread (None at its end)."""
+    lines: queue.Queue = queue.Queue()
+
+    def read() -> None:
+        for line in stream:
+            lines.put(line.strip())
+        lines.put(None)
+
+    threading.Thread(target=read, daemon=True).start()
+    return lines
 
 
 def test_ctrl_c_during_a_sweep_cancels_it_exits_130_and_writes_nothing(tmp_path):
-    out = tmp_path / "report"
+    out, script = tmp_path / "report", tmp_path / "interrupted_sweep.py"
+    script.write_text(_INTERRUPTED_SWEEP)
     process = subprocess.Popen(
-        [sys.executable, "-c", _INTERRUPTED_SWEEP, str(out)],
+        [sys.executable, str(script), str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
     )
-    assert process.stderr.readline().strip() == "sweeping"
-    time.sleep(2.0)  # the workers start (forkserver) and take their first points
+    try:
+        # The event, not a guess at the pool's start-up time: a worker has taken a point.
+        assert _lines(process.stdout).get(timeout=FIRST_POINT_TIMEOUT) == "took a point"
+    except BaseException:
+        process.kill()
+        raise
     process.send_signal(signal.SIGINT)
     started = time.monotonic()
-    _, err = process.communicate(timeout=60)
-    # Cancelled, not run out: 40 points of 1 s on 2 workers would take 20 s.
-    assert time.monotonic() - started < 10.0
+    err = process.communicate(timeout=120)[1]
+    # Cancelled, not run out.
+    assert time.monotonic() - started < CANCEL_BOUND
     assert process.returncode == 130, err
     # Workers ignore SIGINT: no KeyboardInterrupt traceback from them, one line from the parent.
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "harness: interrupted"
-    assert list(tmp_path.iterdir()) == []
+    assert [p.name for p in tmp_path.iterdir()] == [script.name]
 
 
 @pytest.mark.parametrize(

@@ -59,6 +59,13 @@ HARMONIC_ORDER = 15
 #: A signal that moves less than this (max |y - mean y|) has no period to measure (phi of a
 #: purely radial motion is 0 to round-off).
 STILL = 1e-12
+#: The fewest expected periods a window must span for its fundamental to be measured. The
+#: estimator tells lines apart by their spacing in units of the window's resolution 2 pi / T_run:
+#: over one period the fundamental sits one bin from the mean (its line at 0) and the fit slides
+#: onto neither (measured: a run of one period of fig2b gave 9.19 against the exact 5.65, with an
+#: uncertainty of 3e-8); over two it is two bins away, and over 1.5 periods a pure sinusoid is
+#: already found to 2e-14. Shorter windows report no period (NaN, "n/a").
+MIN_CYCLES = 2.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,14 +166,19 @@ def estimated_periods(
     """(period, uncertainty, resolved) of each fundamental, fundamental i located on signal i near
     the expected period ``expected[i]`` and all fitted together (`estimate_fundamentals`).
 
-    A fundamental whose signal does not move (`STILL`) or is not finite is NaN and left out of
-    the fit.
+    A fundamental whose signal does not move (`STILL`) or is not finite, or whose expected period
+    the window spans fewer than `MIN_CYCLES` times, is NaN and left out of the fit.
     """
     nan = (float("nan"), float("nan"), False)
+    # A window a hair short of MIN_CYCLES periods by the rounding of its end still measures.
+    span = (t[-1] - t[0]) * (1.0 + 1e-9)
     moving = [
         i
         for i, y in enumerate(signals)
-        if np.all(np.isfinite(y)) and float(np.max(np.abs(y - np.mean(y)))) > STILL and math.isfinite(expected[i])
+        if np.all(np.isfinite(y))
+        and float(np.max(np.abs(y - np.mean(y)))) > STILL
+        and math.isfinite(expected[i])
+        and span >= MIN_CYCLES * expected[i]
     ]
     if not moving:
         return [nan] * len(signals)
@@ -237,10 +249,15 @@ def sampled_mean(samples: Trajectory, signal: str) -> float:
     return float(integrate.trapezoid(samples[signal], samples.t) / span)
 
 
-def _uniform(samples: Trajectory, names: Sequence[str]) -> tuple[np.ndarray, list[np.ndarray]]:
-    """The samples' ``names`` on a uniform grid of as many points: as they are if uniform, else
-    linearly interpolated (the estimator's Fourier step needs a uniform grid)."""
+def _uniform(samples: Trajectory, names: Sequence[str], period: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The samples' ``names`` on a uniform grid (the estimator's Fourier step needs one): as they
+    are if uniform, else linearly interpolated onto as many points; samples denser than
+    `ESTIMATOR_MAX_POINTS` go onto the grid dense solutions are read on (`estimator_grid`), so a
+    data file of millions of rows costs the estimator no more than a long run does."""
     t = samples.t
+    if t.size > ESTIMATOR_MAX_POINTS:
+        grid = estimator_grid(t[0], t[-1], period)
+        return grid, [np.interp(grid, t, samples[name]) for name in names]
     steps = np.diff(t)
     if steps.size and np.ptp(steps) <= 1e-9 * steps.mean():
         return t, [samples[name] for name in names]
@@ -258,7 +275,7 @@ def sampled_periods(samples: Trajectory, expected: Mapping[str, float], *, order
     result = dict.fromkeys(expected, nan)
     if not present or samples.t.size < 16:
         return result
-    t, values = _uniform(samples, present)
+    t, values = _uniform(samples, present, min(expected[name] for name in present))
     estimates = estimated_periods(t, values, [expected[name] for name in present], order=order)
     for name, (value, uncertainty, resolved) in zip(present, estimates):
         level = sampled_mean(samples, name) if name == "z" else 0.0

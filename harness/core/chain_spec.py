@@ -77,7 +77,7 @@ class Spring:
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
-            raise ParameterError(f"spring law must be one of {', '.join(LAWS)}, got {self.law!r}")
+            raise ParameterError(f"spring law must be one of {', '.join(LAWS)}, got {self.law!r}", field="springs")
         object.__setattr__(self, "k", require_positive("spring k", self.k))
         if self.L0 is not None:
             object.__setattr__(self, "L0", require_positive("spring L0", self.L0))
@@ -85,14 +85,14 @@ class Spring:
         unknown = [key for key in given if key not in LAWS[self.law]]
         if unknown:
             allowed = ", ".join(("k", "L0", *LAWS[self.law]))
-            raise ParameterError(f"{self.law} spring keys must be among {allowed}, got {unknown[0]!r}")
+            raise ParameterError(f"{self.law} spring keys must be among {allowed}, got {unknown[0]!r}", field="springs")
         missing = [key for key in REQUIRED[self.law] if key not in given]
         if missing:
-            raise ParameterError(f"{self.law} spring must give {missing[0]}, got only {', '.join(('k', *given)) or 'k'}")
+            raise ParameterError(f"{self.law} spring must give {missing[0]}, got only {', '.join(('k', *given)) or 'k'}", field="springs")
         for key, value in given.items():
             if key in TEXT_KEYS:
                 if not isinstance(value, str) or not value.strip():
-                    raise ParameterError(f"{self.law} spring {key} must be text, got {value!r}")
+                    raise ParameterError(f"{self.law} spring {key} must be text, got {value!r}", field="springs")
             else:
                 require_finite(f"{self.law} spring {key}", value)
         object.__setattr__(self, "values", tuple(sorted((k, v if k in TEXT_KEYS else float(v)) for k, v in given.items())))
@@ -156,28 +156,59 @@ class Spring:
         return f"{self.law}({names.get('k', 'k')}={self.k:g}{', ' + values if values else ''})"
 
 
+#: A comma that starts the next entry of the ``--spring`` form: at parenthesis depth 0 and
+#: followed by ``KEY=`` (or by nothing), so that commas inside a formula stay in it.
+_NEXT_ENTRY = re.compile(r"\s*(?:[A-Za-z_]\w*\s*=(?!=)|$)")
+
+
+def _entries(text: str) -> list[str]:
+    """``"k=1,f=atan(z)+z**3,L0=0.5"`` -> its KEY=VALUE entries (`_NEXT_ENTRY`)."""
+    entries, start, depth = [], 0, 0
+    for index, character in enumerate(text):
+        depth += {"(": 1, ")": -1}.get(character, 0)
+        if character == "," and depth == 0 and _NEXT_ENTRY.match(text, index + 1):
+            entries.append(text[start:index])
+            start = index + 1
+    entries.append(text[start:])
+    return [entry.strip() for entry in entries if entry.strip()]
+
+
 def parse_spring(text: str) -> Spring:
-    """``"cubic:k=1,Lambda=0.8,L0=0.5"`` (the ``--spring`` form) -> a physical `Spring`."""
+    """``"cubic:k=1,Lambda=0.8,L0=0.5"`` (the ``--spring`` form) -> a physical `Spring`.
+
+    Entries are split at commas followed by the next ``KEY=``, outside parentheses: a formula
+    may hold commas (``expression:k=1,f=z+0.1*z**3,L0=0.5``; ``f=g(z, 1)`` is one entry).
+    """
     law, _, rest = text.partition(":")
     law = law.strip()
     if law not in LAWS:
-        raise ParameterError(f"--spring law must be one of {', '.join(LAWS)} (as LAW:k=...,KEY=VALUE), got {text!r}")
+        raise ParameterError(
+            f"spring law must be one of {', '.join(LAWS)} (as LAW:k=...,KEY=VALUE), got {text!r}", field="springs"
+        )
     fields: dict[str, float | str] = {}
-    for item in filter(None, (part.strip() for part in rest.split(","))):
+    for item in _entries(rest):
         key, sep, value = item.partition("=")
         key = key.strip()
         if not sep:
-            raise ParameterError(f"--spring entries must be KEY=VALUE, got {item!r} in {text!r}")
+            raise ParameterError(f"spring entries must be KEY=VALUE, got {item!r} in {text!r}", field="springs")
         if key in fields:
-            raise ParameterError(f"--spring {key} must be given once, got it twice in {text!r}")
-        fields[key] = value.strip() if key in TEXT_KEYS else require_finite(f"--spring {key}", value.strip())
-    return spring_of(law, fields, where="--spring")
+            raise ParameterError(f"spring {key} must be given once, got it twice in {text!r}", field="springs")
+        fields[key] = value.strip() if key in TEXT_KEYS else _number(key, value.strip())
+    return spring_of(law, fields, where="spring")
+
+
+def _number(key: str, value: str) -> float:
+    try:
+        return require_finite(f"spring {key}", value)
+    except ParameterError as error:
+        raise ParameterError(str(error), field="springs") from None
 
 
 def spring_of(law: str, fields: Mapping[str, float | str], *, where: str) -> Spring:
     """A physical `Spring` from its law and keys (k and L0 among them), messages naming ``where``."""
     if "k" not in fields:
-        raise ParameterError(f"{where} k must be given (the stiffness at rest, N/m), got only {', '.join(fields) or 'nothing'}")
+        given = f"only {', '.join(fields)}" if fields else "no keys"
+        raise ParameterError(f"{where} k must be given (the stiffness at rest, N/m), got {given}", field="springs")
     values = tuple((key, value) for key, value in fields.items() if key not in ("k", "L0"))
     L0 = fields.get("L0")
     return Spring(law, float(fields["k"]), None if L0 is None else float(L0), values)

@@ -31,6 +31,7 @@ import dataclasses
 import functools
 import math
 import operator
+import sys
 from collections.abc import Callable, Mapping
 
 import sympy as sp
@@ -117,7 +118,10 @@ _NODE_NAMES = {
     ast.YieldFrom: "'yield'",
     ast.Slice: "a slice",
 }
+#: The float arithmetic of the shadow (`_Walk.build`), by operator.
 _ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
+#: The largest literal any grammar reads: beyond it a number has no float shadow.
+_LARGEST = sys.float_info.max
 #: Quoted text in messages is cut to this many characters, so the message stays one short line.
 _SHOWN = 60
 
@@ -225,7 +229,7 @@ class _Walk:
             raise self.refuse(f"the literal {self.token(node)}")
         segment = ast.get_source_segment(self.text, node) or repr(value)
         limit = self.grammar.max_magnitude
-        if len(segment) > self.grammar.max_literal_chars or not abs(value) <= limit:
+        if len(segment) > self.grammar.max_literal_chars or not abs(value) <= limit or abs(value) > _LARGEST:
             raise self.refuse(
                 f"the number {_shown(segment)}",
                 f"numbers have at most {self.grammar.max_literal_chars} characters and |value| <= {limit:g}",
@@ -300,8 +304,10 @@ class _Walk:
             value = evaluate()
         except (ArithmeticError, ValueError):
             raise self.refuse(f"{self.token(node)}, which is not a finite real number") from None
-        if isinstance(value, complex) or not math.isfinite(value):
+        if isinstance(value, complex):
             raise self.refuse(f"{self.token(node)}, which is not a finite real number", "it must be real")
+        if not math.isfinite(value):
+            raise self.refuse(f"{self.token(node)}, which is not a finite real number")
         return value
 
 
@@ -330,13 +336,14 @@ def parse(text: str, grammar: Grammar, *, what: str = "expression", field: str |
     """
     if not isinstance(text, str):
         raise ParameterError(f"{what} must be text, got {text!r}", field=field)
+    text = text.strip()
     walk = _Walk(text, grammar, what, field)
     if len(text) > grammar.max_length:
         raise walk.refuse(f"more than {grammar.max_length} characters (it has {len(text)})")
-    if not text.strip():
+    if not text:
         raise ParameterError(f"{what} must be a formula in {', '.join(grammar.symbols)}, got {text!r}", field=field)
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        tree = ast.parse(text, mode="eval")
     except SyntaxError as error:
         hint = "use ** for powers" if "^" in text else None
         raise walk.refuse(f"a syntax error ({error.msg})", hint) from None

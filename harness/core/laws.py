@@ -400,9 +400,11 @@ def _name_of(function: Callable) -> str:
 
 
 #: Where `FunctionSpring` compares a user's slope with a central difference of its force:
-#: these fractions of min(1, |range end|) on each side of 0 (a run's dimensionless elongations
-#: stay below 1; the monotone range keeps the points away from poles).
-SLOPE_CHECK_FRACTIONS = (0.01, 0.1, 0.5, 0.9)
+#: these fractions of min(1, search_bound) on each side of 0 (a run's dimensionless elongations
+#: stay below 1).
+SLOPE_CHECK_FRACTIONS = (0.0123, 0.1234, 0.4567, 0.8765)  # not round: users put poles at round numbers
+#: The attribute of each function of a `FunctionSpring`, by its role in messages.
+_ROLES = {"force": "force_function", "slope": "slope_function", "curvature": "curvature_function"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -441,11 +443,19 @@ class FunctionSpring(_InvertedLaw):
             raise ParameterError(
                 f"spring law {self.name} must be strictly increasing at z = 0 (f'(0) > 0), got f'(0) = {slope0!r}", field="springs"
             )
-        self._check_slope()
+        bound = min(1.0, self.search_bound)
+        self.check_slope([side * fraction * bound for side in (-1.0, 1.0) for fraction in SLOPE_CHECK_FRACTIONS])
 
     def _call(self, role: str, z: float) -> float:
         """The ``role`` ("force", "slope", "curvature") function at z (`_evaluate`)."""
-        return _evaluate(getattr(self, f"{role}_function"), z, law=self.name, role=role)
+        function = getattr(self, _ROLES[role])
+        try:
+            # The fast path of every evaluation; a failure is evaluated again for its message.
+            return float(function(z))
+        except (ArithmeticError, ValueError):
+            raise
+        except Exception:  # noqa: BLE001 - the user's code: `_evaluate` names what went wrong
+            return _evaluate(function, z, law=self.name, role=role)
 
     def _safe(self, role: str, z: float) -> float:
         """`_call`, NaN where the function raises an arithmetic or domain error (a pole)."""
@@ -456,39 +466,41 @@ class FunctionSpring(_InvertedLaw):
         except (ArithmeticError, ValueError):
             return math.nan
 
-    def _check_slope(self) -> None:
+    def check_slope(self, points: Sequence[float]) -> None:
         """Refuse a slope function that is not the derivative of the force function.
 
-        At z = +-`SLOPE_CHECK_FRACTIONS` of min(1, |range end|), f'(z) is compared with the
-        central difference D(h) = (f(z + h) - f(z - h)) / 2h, h = eps^(1/3) |z| (which balances
-        truncation and round-off). D(h) = f' + f^(3) h^2/6 + O(h^4), so |D(2h) - D(h)| is 3 times
-        its truncation error; its round-off is eps (|f(z + h)| + |f(z - h)|) / 2h for f to an ulp.
-        The slope is refused beyond 10 times their sum (f to a few ulp, the estimate an
-        estimate) plus 4 ulp of the slope itself: a wrong slope is off by O(1), the tolerance
-        is ~1e-10 relative.
+        Construction checks z = +-`SLOPE_CHECK_FRACTIONS` of min(1, ``search_bound``); a caller
+        that knows the motion's range may check points of it too. At each z, f'(z) is compared
+        with the central difference D(h) = (f(z + h) - f(z - h)) / 2h, h = eps^(1/3) max(1, |z|) (which
+        balances truncation and round-off on the unit scale). D(h) = f' + f^(3) h^2/6 + O(h^4),
+        so |D(2h) - D(h)| is 3 times its truncation error; its round-off is eps M / h, with M
+        the larger of |f(z +- h)| and f'(0) (the law's size at the unit elongation: a formula
+        such as exp(z) - 1 rounds on that scale, not on |f(z)|). The slope is refused beyond
+        10 times their sum (f to a few ulp, the estimate an estimate) plus 4 ulp of the slope
+        itself: ~4e-10 relative here, where a wrong slope is off by O(1). Points where f or f'
+        is not finite, or where the steps do not resolve f (|D(2h) - D(h)| > 1e-3 |D(h)|: at a
+        pole), give no verdict.
         """
-        lo, hi = self.monotone_range()
-        for end in (lo, hi):
-            for fraction in SLOPE_CHECK_FRACTIONS:
-                z = fraction * math.copysign(min(1.0, abs(end)), end)
-                h = _EPS ** (1.0 / 3.0) * abs(z)
-                if h == 0.0:
-                    continue
-                values = [self._safe("force", z + k * h) for k in (-2.0, -1.0, 1.0, 2.0)]
-                slope = self._safe("slope", z)
-                if not all(math.isfinite(v) for v in (*values, slope)):
-                    continue
-                near = (values[2] - values[1]) / (2.0 * h)
-                far = (values[3] - values[0]) / (4.0 * h)
-                round_off = _EPS * (abs(values[1]) + abs(values[2])) / (2.0 * h)
-                tolerance = 10.0 * (abs(far - near) + round_off) + 4.0 * _EPS * abs(slope)
-                if abs(slope - near) > tolerance:
-                    raise ParameterError(
-                        f"spring law {self.name} must give a slope that is the derivative of its force: at "
-                        f"z = {z:.6g} the slope function {_name_of(self.slope_function)} gives {slope!r}, a central "
-                        f"difference of the force function {_name_of(self.force_function)} {near!r} (to {tolerance:.2g})",
-                        field="springs",
-                    )
+        slope0 = self._safe("slope", 0.0)
+        for z in map(float, points):
+            h = _EPS ** (1.0 / 3.0) * max(1.0, abs(z))
+            values = [self._safe("force", z + k * h) for k in (-2.0, -1.0, 1.0, 2.0)]
+            slope = self._safe("slope", z)
+            if not all(math.isfinite(v) for v in (*values, slope)):
+                continue
+            near = (values[2] - values[1]) / (2.0 * h)
+            far = (values[3] - values[0]) / (4.0 * h)
+            round_off = _EPS * max(abs(values[1]), abs(values[2]), slope0) / h
+            if abs(far - near) > 1e-3 * abs(near):
+                continue  # the steps do not resolve f here (a pole or a narrow feature): no verdict
+            tolerance = 10.0 * (abs(far - near) + round_off) + 4.0 * _EPS * abs(slope)
+            if abs(slope - near) > tolerance:
+                raise ParameterError(
+                    f"spring law {self.name} must give a slope that is the derivative of its force: at "
+                    f"z = {z:.6g} the slope function {_name_of(self.slope_function)} gives {slope!r}, a central "
+                    f"difference of the force function {_name_of(self.force_function)} {near!r} (to {tolerance:.2g})",
+                    field="springs",
+                )
 
     @classmethod
     def from_import_path(
@@ -522,7 +534,12 @@ class FunctionSpring(_InvertedLaw):
 
     def _map(self, role: str, z):
         if isinstance(z, np.ndarray):
-            return np.frompyfunc(functools.partial(self._call, role), 1, 1)(z).astype(float)
+            try:
+                return np.frompyfunc(getattr(self, _ROLES[role]), 1, 1)(z).astype(float)
+            except (ArithmeticError, ValueError):
+                raise
+            except Exception:  # noqa: BLE001 - evaluated again point by point, for the message
+                return np.frompyfunc(functools.partial(self._call, role), 1, 1)(z).astype(float)
         return self._call(role, z)
 
     def force(self, z):

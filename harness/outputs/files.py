@@ -55,7 +55,7 @@ def require_writable_directory(out: str | os.PathLike[str], *, name: str = "out"
         raise OptionError(f"{name} must be a folder you can write to, got {str(out)!r} ({str(existing)!r} is a file)", field="out")
     # Probe by writing: os.access says yes to root even on a read-only file system.
     try:
-        with tempfile.TemporaryFile(dir=existing):
+        with tempfile.NamedTemporaryFile(dir=existing, prefix=".harness-probe-"):
             pass
     except OSError as error:
         raise OptionError(

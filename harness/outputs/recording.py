@@ -21,10 +21,12 @@ Only this module and `harness.outputs.scenes` import rerun; importing it costs a
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
+import sys
 import warnings
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -390,16 +392,18 @@ def read_recording(path: str | os.PathLike[str]) -> RecordingContents:
         no summary.
     """
     try:
-        with warnings.catch_warnings():
-            # A footerless file warns here, then fails in store() with a clearer message.
+        with warnings.catch_warnings(), _native_log_silenced():
+            # A footerless file warns here, then fails in store(): we say why in our words.
             warnings.simplefilter("ignore", RerunWarning)
             reader = RrdReader(path)
-        chunks = reader.store().stream().to_chunks()
-        blueprint_chunks = [
-            chunk for store in reader.blueprints() for chunk in reader.store(store=store).stream()
-        ]
+            chunks = reader.store().stream().to_chunks()
+            blueprint_chunks = [
+                chunk for store in reader.blueprints() for chunk in reader.store(store=store).stream()
+            ]
     except (RuntimeError, ValueError, OSError) as error:
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        if "no footer" in message:
+            message = "it is truncated or its writer did not close it (no footer)"
         raise RecordingError(f"cannot read recording {path}: {message}") from None
 
     times: dict[str, list[np.ndarray]] = {}
@@ -444,6 +448,23 @@ def read_recording(path: str | os.PathLike[str]) -> RecordingContents:
         view_names=tuple(_blueprint_strings(blueprint_chunks, "ViewBlueprint:display_name")),
         case_hash=case_hash,
     )
+
+
+@contextlib.contextmanager
+def _native_log_silenced() -> Iterator[None]:
+    """Native stderr (file descriptor 2) sent to nothing while rerun reads a file: its Rust
+    logger writes ANSI-coloured warnings there ("Ignoring the incomplete last message of a
+    truncated RRD"), around what `read_recording` raises, and it reads ``RUST_LOG`` only once,
+    at import. Python's own ``sys.stderr`` is flushed first so that nothing of ours is lost."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as devnull:
+            os.dup2(devnull.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def _blueprint_strings(chunks: Iterable, component: str) -> list[str]:

@@ -22,7 +22,8 @@ them while the axes are still easing in).
 The browser is the system's Chromium (Debian package ``chromium``), never one downloaded by
 Playwright. It renders through software WebGL2 (SwiftShader) and every host but 127.0.0.1 is
 unresolvable, so a snapshot needs neither a GPU nor the network. Without Chromium or
-Playwright `snapshot` raises `BrowserUnavailable`.
+Playwright `snapshot` raises `BrowserUnavailable`. `snapshot_session` keeps one browser for many
+shots (``harness validate`` takes all of its shots in one), each in a page of its own.
 
 For a layout that is the same on every machine the snapshot hides the viewer's top bar and
 its blueprint and selection panels, collapses the time panel to its one-line bar (which
@@ -32,19 +33,24 @@ recording's own blueprint (signals | errors | scene over summary).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import io
 import os
 import shutil
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from harness.core.errors import RecordingError, ViewerError
 from harness.outputs.viewer import free_port_pair, start_web_server
+
+if TYPE_CHECKING:  # Playwright is optional (the test extra): only its type is needed here
+    from playwright.sync_api import Browser
 
 DEFAULT_SIZE = (1024, 640)
 CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "chromium", "chromium-browser")
@@ -199,6 +205,44 @@ def source_colours(sources: Sequence[str]) -> dict[str, tuple[int, int, int]]:
     return {source: tuple(source_style(source, sources).color) for source in sources}
 
 
+@dataclasses.dataclass(frozen=True)
+class SnapshotSession:
+    """A headless Chromium that several `snapshot` or `capture` calls share (`snapshot_session`).
+
+    Attributes
+    ----------
+    browser : playwright.sync_api.Browser
+        The running browser; each shot opens a page of its own in it and closes it.
+    """
+
+    browser: Browser
+
+
+@contextlib.contextmanager
+def snapshot_session() -> Iterator[SnapshotSession]:
+    """Start headless Chromium once for many snapshots; close it on leaving the block.
+
+    ``with snapshot_session() as session: snapshot(a, a_png, session=session); ...`` saves a
+    browser start per shot (measured in ``harness validate``: see `harness.report.validate`).
+    Pages never share state: each shot's page loads the viewer afresh. While a session is open,
+    give it to every shot of its thread: Playwright's sync API runs one instance per thread, so
+    a shot that starts its own browser there fails.
+
+    Raises
+    ------
+    BrowserUnavailable
+        Chromium or Playwright is missing.
+    """
+    chromium = find_chromium()
+    sync_playwright = _playwright()
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=str(chromium), args=list(CHROMIUM_ARGS), headless=True)
+        try:
+            yield SnapshotSession(browser)
+        finally:
+            browser.close()
+
+
 def snapshot(
     recording: str | os.PathLike[str],
     png_path: str | os.PathLike[str],
@@ -206,13 +250,15 @@ def snapshot(
     size: Sequence[int] = DEFAULT_SIZE,
     timeout: float = DEFAULT_TIMEOUT,
     every_source: bool = True,
+    session: SnapshotSession | None = None,
 ) -> Path:
     """Save a screenshot of ``recording`` in the web viewer to ``png_path``; return the path.
 
     The screenshot is taken once every source's line is drawn in every signal panel (with
     ``every_source=False``: some source's line, for recordings whose sources lie on top of one
     another, as corrected sources do), the 3D view is not empty and two successive frames agree
-    (see `capture`).
+    (see `capture`). Given a ``session`` (`snapshot_session`), its browser takes the shot in a
+    new page; otherwise a browser is started for this one shot.
 
     Raises
     ------
@@ -224,7 +270,7 @@ def snapshot(
         The viewer crashed or raised an uncaught page error, or within ``timeout`` seconds no
         frame was both fully drawn and still; the message names what was missing.
     """
-    return capture(recording, png_path, size=size, timeout=timeout, every_source=every_source).path
+    return capture(recording, png_path, size=size, timeout=timeout, every_source=every_source, session=session).path
 
 
 def capture(
@@ -235,6 +281,7 @@ def capture(
     timeout: float = DEFAULT_TIMEOUT,
     require_drawn: bool = True,
     every_source: bool = True,
+    session: SnapshotSession | None = None,
 ) -> Capture:
     """`snapshot`, returning also the viewer's state, the failed requests and the last check.
 
@@ -246,18 +293,24 @@ def capture(
     size : (int, int)
         Viewport width and height in pixels. The pixel thresholds are for `DEFAULT_SIZE`.
     timeout : float
-        Seconds from browser launch until the shot must be done.
+        Seconds from browser launch (with a ``session``: from opening the page) until the shot
+        must be done.
     require_drawn : bool
         If False, the first frame that agrees with the one before it is taken, drawn or not
         (for screenshots of deliberately broken recordings).
+    session : SnapshotSession or None
+        A running browser (`snapshot_session`) to take the shot in, in a page of its own that is
+        closed afterwards; None starts a browser for this shot and closes it.
 
     Raises
     ------
     BrowserUnavailable, RecordingError, SnapshotError
         As `snapshot`.
     """
-    chromium = find_chromium()
-    sync_playwright = _playwright()
+    if session is None:
+        # Before the recording is read: a missing browser is said first, whatever the file.
+        find_chromium()
+        _playwright()
     signals, sources = recording_layout(recording)
     colours = source_colours(sources)
     png_path = Path(png_path)
@@ -266,25 +319,23 @@ def capture(
     with start_web_server(Path(recording), port=free_port_pair()) as server:
         start = time.monotonic()
         deadline = start + timeout
-        with sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=str(chromium), args=list(CHROMIUM_ARGS), headless=True)
-            try:
-                page = browser.new_page(viewport={"width": width, "height": height}, color_scheme="light")
-                page_errors: list[str] = []
-                failed: list[str] = []
-                page.on("pageerror", lambda error: page_errors.append(str(error).splitlines()[0]))
-                page.on("requestfailed", lambda request: failed.append(request.url))
-                page.goto(server.url + URL_OPTIONS)
-                _wait_until_started(page, page_errors, deadline, timeout)
-                page.evaluate(_PANELS_SCRIPT)
-                png, frames, changed, check = _wait_until_drawn_and_still(
-                    page, page_errors, deadline, timeout, start, png_path,
-                    signals=signals if require_drawn else None, colours=colours, every_source=every_source,
-                )
-                state = bytes(page.evaluate("Array.from(window._handle.viewer_state())"))
-                _raise_if_broken(page, page_errors)
-            finally:
-                browser.close()
+        with contextlib.ExitStack() as stack:
+            browser = (session or stack.enter_context(snapshot_session())).browser
+            page = browser.new_page(viewport={"width": width, "height": height}, color_scheme="light")
+            stack.callback(page.close)
+            page_errors: list[str] = []
+            failed: list[str] = []
+            page.on("pageerror", lambda error: page_errors.append(str(error).splitlines()[0]))
+            page.on("requestfailed", lambda request: failed.append(request.url))
+            page.goto(server.url + URL_OPTIONS)
+            _wait_until_started(page, page_errors, deadline, timeout)
+            page.evaluate(_PANELS_SCRIPT)
+            png, frames, changed, check = _wait_until_drawn_and_still(
+                page, page_errors, deadline, timeout, start, png_path,
+                signals=signals if require_drawn else None, colours=colours, every_source=every_source,
+            )
+            state = bytes(page.evaluate("Array.from(window._handle.viewer_state())"))
+            _raise_if_broken(page, page_errors)
         seconds = time.monotonic() - start
     png_path.write_bytes(png)
     return Capture(

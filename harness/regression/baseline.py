@@ -36,12 +36,7 @@ import numpy as np
 from harness.core.errors import HarnessInputError
 from harness.outputs.files import write_atomically
 from harness.runs.base import Run
-from harness.runs.scenario import Scenario
-
-try:
-    from harness.runs.scenario import HASH_VERSION
-except ImportError:  # until the scenario hash v2 lands (issue 16), Scenario.hash is version 1
-    HASH_VERSION = 1
+from harness.runs.scenario import HASH_VERSION, Scenario
 
 FORMAT = "harness-baseline"
 FORMAT_VERSION = 2
@@ -196,12 +191,15 @@ def read_baseline(path: Path, *, remake: str | None = None) -> Baseline:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
         metadata = json.loads(arrays.pop("metadata").item())
-        if not isinstance(metadata, dict):
-            raise ValueError(f"metadata must be a JSON object, got {type(metadata).__name__}")
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as error:
         raise BaselineError(
             f"{path}: not a readable harness baseline ({type(error).__name__}: {error})", field="baselines"
         ) from None
+    if not isinstance(metadata, dict):
+        raise BaselineError(
+            f"{path}: not a readable harness baseline (metadata must be a JSON object, got {type(metadata).__name__})",
+            field="baselines",
+        )
     version = metadata.get("format_version")
     if metadata.get("format") != FORMAT or not isinstance(version, int) or version > FORMAT_VERSION:
         raise BaselineError(

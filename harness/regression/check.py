@@ -20,14 +20,16 @@ status (`outcome_status`) and the worst wins (`exit_status`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import enum
-import inspect
 import math
 import multiprocessing
 import os
 import signal
-from collections.abc import Callable, Mapping, Sequence
+import threading
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -35,18 +37,25 @@ import numpy as np
 
 from harness.core.errors import OptionError
 from harness.core.toml import shipped_scenarios
-from harness.regression.baseline import Baseline, BaselineError, baseline_path, read_baseline
+from harness.regression.baseline import (
+    Baseline,
+    BaselineError,
+    baseline_path,
+    read_baseline,
+)
 from harness.regression.tube import TubeResult, check_signal, tube
 from harness.runs.base import Prepared, Run
-from harness.runs.scenario import Scenario, Tolerances, resolve_scenarios
+from harness.runs.scenario import Scenario, Tolerances
 
 #: Metric names (the middle part of ``source/name[/signal]``) held to the error-metric rule.
 ERROR_METRICS = ("errors", "first_period_errors", "energy_drift")
-#: Exit statuses of one scenario's outcome; across scenarios the largest wins.
-PASS, REGRESSION, BAD_INPUT, COULD_NOT_COMPLETE = 0, 1, 2, 3
-#: Seconds to wait for terminated workers to exit: SIGTERM ends a worker at once (it keeps
-#: the default action), so this bound is only reached by a worker stuck in the kernel.
-TERMINATE_TIMEOUT = 5.0
+#: Exit statuses of one scenario's outcome; across scenarios the largest wins. (Status 2, bad
+#: input or a bad baseline, is decided before any scenario runs.)
+PASS, REGRESSION, COULD_NOT_COMPLETE = 0, 1, 3
+#: Seconds to wait for a terminated worker before it is killed. SIGTERM ends a worker at once
+#: (`_start_worker` restores its default action); only one forked a moment before, still
+#: holding the parent's deferring handler, outlives it, and SIGKILL then ends it.
+TERMINATE_TIMEOUT = 1.0
 
 
 class CheckStatus(enum.Enum):
@@ -124,20 +133,16 @@ def require_distinct_names(scenarios: Sequence[Scenario]) -> None:
         seen[scenario.name] = scenario.source
 
 
-def resolve(targets: Sequence[str], *, allow_user_laws: bool = False) -> list[Scenario]:
-    """`harness.runs.scenario.resolve_scenarios`, importing a file's user laws only when
-    ``allow_user_laws`` (a scenario file is data; its laws run code)."""
-    if "allow_user_laws" in inspect.signature(resolve_scenarios).parameters:
-        return resolve_scenarios(targets, allow_user_laws=allow_user_laws)
-    return resolve_scenarios(targets)  # until the opt-in lands there (issue 15, "User laws")
+def given_as(scenario: Scenario) -> str:
+    """How a user names ``scenario``: a shipped preset by its name, never by its path inside
+    the package; a file by its path."""
+    shipped = {path.resolve(): name for name, path in shipped_scenarios().items()}
+    return shipped.get(Path(scenario.source).resolve(), scenario.source)
 
 
 def remake_command(scenario: Scenario, directory: Path) -> str:
-    """The ``harness baseline`` command that makes ``scenario``'s baseline in ``directory``,
-    naming a shipped preset by its name, not by its path inside the package."""
-    shipped = {path.resolve(): name for name, path in shipped_scenarios().items()}
-    target = shipped.get(Path(scenario.source).resolve(), scenario.source)
-    return f"harness baseline {target} --out {directory}"
+    """The ``harness baseline`` command that makes ``scenario``'s baseline in ``directory``."""
+    return f"harness baseline {given_as(scenario)} --out {directory}"
 
 
 def _execute(prepared: Prepared) -> Run:
@@ -146,25 +151,59 @@ def _execute(prepared: Prepared) -> Run:
     return execute(prepared)
 
 
-def _ignore_sigint() -> None:
+#: The signals that interrupt a check; deferred while the pool forks its workers (`run_all`).
+INTERRUPTS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _start_worker() -> None:
+    """Ctrl-C is the parent's to handle; SIGTERM ends a worker at once, even inside compiled
+    code (a forked worker would otherwise inherit the parent's handlers, which act only in Python)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+@contextlib.contextmanager
+def _deferred_interrupts() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while the block runs, then deliver the first that came.
+
+    A handler that raises during a fork raises inside an at-fork hook, where Python prints
+    the exception and drops it: the check would run on. Only the main thread sets handlers;
+    elsewhere (a caller's thread) the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append(signum)) for sig in INTERRUPTS}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if caught:
+            signal.raise_signal(caught[0])
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
-    """Workers started by ``forkserver`` (MuJoCo and numba hold threads, which ``fork`` would
-    copy in an undefined state), from a server that has imported the runs once."""
-    context = multiprocessing.get_context("forkserver")
-    # Only a server not yet started takes this; one already running has its own imports.
-    context.set_forkserver_preload(["harness.runs.api"])
-    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_sigint)
+    """A pool whose workers ignore SIGINT (Ctrl-C reaches the parent, which ends them).
+
+    The platform's default start method: on Linux ``fork``, which starts the workers at once
+    with the parent's imports done. That is safe here, unlike for the studies' `local_pool`:
+    the parent has only prepared the runs, so no MuJoCo or numba thread holds state to copy.
+    """
+    return ProcessPoolExecutor(max_workers=workers, initializer=_start_worker)
 
 
 def _terminate(workers: set[multiprocessing.process.BaseProcess]) -> None:
-    """End ``workers`` now (SIGTERM) and reap them, within `TERMINATE_TIMEOUT` seconds each."""
+    """End ``workers`` now (SIGTERM, SIGKILL after `TERMINATE_TIMEOUT` s) and reap them."""
     for process in workers:
         process.terminate()
+    deadline = time.monotonic() + TERMINATE_TIMEOUT
     for process in workers:
-        process.join(TERMINATE_TIMEOUT)
+        process.join(max(deadline - time.monotonic(), 0.0))
+        if process.exitcode is None:
+            process.kill()
+            process.join()
 
 
 def run_all(
@@ -188,7 +227,8 @@ def run_all(
     before = set(multiprocessing.active_children())
     executor = _pool(min(workers, len(prepared)))
     try:
-        futures = [executor.submit(_execute, item) for item in prepared]
+        with _deferred_interrupts():  # the first submit forks the workers
+            futures = [executor.submit(_execute, item) for item in prepared]
         for future in futures:
             future.add_done_callback(lambda done: None if done.cancelled() else advance())
         for future in futures:
@@ -296,7 +336,7 @@ def load_baselines(scenarios: Sequence[Scenario], directory: Path) -> list[Basel
         if baseline.scenario_hash != scenario.hash:
             raise BaselineError(
                 f"{path}: baseline made from another scenario: its scenario hashes to {baseline.scenario_hash[:12]}, "
-                f"{scenario.source} to {scenario.hash[:12]} (the scenario changed since, or another one has its "
+                f"{given_as(scenario)} to {scenario.hash[:12]} (the scenario changed since, or another one has its "
                 f"name); re-run {remake}",
                 field="baselines",
             )
@@ -394,6 +434,16 @@ def to_json(checks: Sequence[ScenarioCheck]) -> list[dict]:
     return [plain(check) for check in checks]
 
 
+def _metric_change(finding: MetricFinding) -> str:
+    """A regressed metric's new value against the baseline's; NaN is a metric not measured."""
+
+    def value(number: float) -> str:
+        return "not measured" if math.isnan(number) else f"{number:.6g}"
+
+    limit = "" if math.isnan(finding.limit) else f", limit {finding.limit:.6g}"
+    return f"{value(finding.new)} (baseline {value(finding.baseline)}{limit})"
+
+
 def report_lines(checks: Sequence[ScenarioCheck]) -> list[str]:
     """A table of what failed, where (signal, tau) and by how much; improvements with a hint;
     where each regression's recording went."""
@@ -413,7 +463,7 @@ def report_lines(checks: Sequence[ScenarioCheck]) -> list[str]:
                 f"{r.worst_value:>14.8g} {r.worst_baseline:>14.8g}"
             )
         for finding in check.regressions:
-            lines.append(f"  metric {finding.key}: {finding.new:.6g} (baseline {finding.baseline:.6g}, limit {finding.limit:.6g})")
+            lines.append(f"  metric {finding.key}: {_metric_change(finding)}")
         for finding in check.improvements:
             lines.append(
                 f"  improved {finding.key}: {finding.new:.6g} from {finding.baseline:.6g} (re-baseline with harness baseline)"

@@ -138,25 +138,27 @@ def snapshot_name(recording: str) -> str:
 
 
 def _take_snapshots(staging: Path, recordings: Sequence[str], log: TextIO) -> tuple[tuple[str, ...], str]:
-    """A viewer snapshot of each recording, or none and why (no Chromium, no Playwright)."""
-    from harness.outputs.snapshot import BrowserUnavailable, find_chromium, snapshot
+    """A viewer snapshot of each recording, or none and why (no Chromium, no Playwright).
 
+    One browser takes every shot, each in a page of its own (`snapshot_session`): a browser start
+    per shot cost 3-4 s of each shot's 20-35 s (measured: ``/tmp/h8/phases.py``, see the closing
+    note of issue 16).
+    """
+    from harness.outputs.snapshot import BrowserUnavailable, snapshot, snapshot_session
+
+    taken: list[str] = []
     try:
-        find_chromium()
+        with snapshot_session() as session:
+            for recording in recordings:
+                png = snapshot_name(recording)
+                started = time.perf_counter()
+                # Corrected and derived sources lie on top of the reference: one visible line per
+                # panel shows the recording is drawn.
+                snapshot(staging / recording, staging / png, every_source=False, session=session)
+                print(f"harness: snapshot {png}: {time.perf_counter() - started:.1f} s", file=log)
+                taken.append(png)
     except BrowserUnavailable as error:
-        return (), f"snapshots skipped: no chromium ({error})"
-    taken = []
-    for recording in recordings:
-        png = snapshot_name(recording)
-        started = time.perf_counter()
-        try:
-            # Corrected and derived sources lie on top of the reference: one visible line per
-            # panel shows the recording is drawn.
-            snapshot(staging / recording, staging / png, every_source=False)
-        except BrowserUnavailable as error:
-            return tuple(taken), f"snapshots skipped: no chromium ({error})"
-        print(f"harness: snapshot {png}: {time.perf_counter() - started:.1f} s", file=log)
-        taken.append(png)
+        return tuple(taken), f"snapshots skipped: no chromium ({error})"
     return tuple(taken), f"{len(taken)} viewer snapshots (headless Chromium), one per recording"
 
 

@@ -96,10 +96,11 @@ def is_scenario_file(target: str | os.PathLike[str]) -> bool:
 
 
 def check_keywords(runner: Runner, keywords: Iterable[str]) -> None:
-    """Refuse a keyword that is neither a run option (`RUN_DEFAULTS`) nor one of the system's choices."""
-    valid = ("overrides", *RUN_DEFAULTS, "springs", "allow_user_laws", *runner.choices)
-    unknown = [key for key in keywords if key not in valid]
+    """Refuse a keyword that is neither a run option (`RUN_DEFAULTS`) nor one of the system's
+    choices; the message lists every keyword of `prepare`."""
+    unknown = [key for key in keywords if key not in RUN_DEFAULTS and key not in runner.choices]
     if unknown:
+        valid = ("overrides", *RUN_DEFAULTS, "springs", "allow_user_laws", *runner.choices)
         raise OptionError(
             f"keywords of a run of the {runner.system.name} must be among {', '.join(valid)}, got {', '.join(unknown)}",
             field=unknown[0],
@@ -211,7 +212,13 @@ def prepare_case(runner: Runner, scaled: ScaledCase, **options: object) -> Prepa
     prepared = runner.prepare(scaled, runner.make_options(run["periods"], mujoco, msm=with_msm(run["sources"]), **choices))
     check_cost(prepared.t_end, prepared.timestep, mujoco)
     if run["compare_with"] is not None:
-        data = load_data(run["compare_with"], system=runner.system, scales=prepared.scaled.scales, t_end=prepared.t_end)
+        data = load_data(
+            run["compare_with"],
+            system=runner.system,
+            scales=prepared.scaled.scales,
+            t_end=prepared.t_end,
+            signals=prepared.signals,
+        )
         prepared = dataclasses.replace(prepared, data=data)
     return prepared
 

@@ -19,6 +19,7 @@ from harness.compare.comparison import Comparison
 from harness.compare.flags import Flag
 from harness.compare.metrics import binned_log_error, difference
 from harness.core.case import ScaledCase
+from harness.core.errors import OptionError
 from harness.core.trajectory import Solution, Trajectory
 from harness.core.validation import require_run_length
 from harness.core.version import library_versions
@@ -72,6 +73,12 @@ class Prepared(Protocol):
         ...
 
     @property
+    def signals(self) -> tuple[str, ...]:
+        """The signals the run compares between sources, known before it runs (what a data
+        file may hold and what `Run.signals` will be)."""
+        ...
+
+    @property
     def data(self) -> ExternalData | None:
         """A data file to compare as a source (``compare_with``), read and checked; or None."""
         ...
@@ -108,6 +115,13 @@ def evaluate_within(solution: Solution, t: np.ndarray) -> Trajectory:
     return Trajectory(valid.source, t, signals)
 
 
+def resampled(samples: Trajectory, grid: np.ndarray) -> Trajectory:
+    """``samples`` at the points of ``grid`` within their span, linear between samples: how a
+    data file denser than the display grid is drawn."""
+    t = grid[(grid >= samples.t[0]) & (grid <= samples.t[-1])]
+    return Trajectory(samples.source, t, {name: np.interp(t, samples.t, values) for name, values in samples.signals.items()})
+
+
 @dataclasses.dataclass(frozen=True)
 class Display:
     """A run on its display grid: what recordings and exports hold.
@@ -124,8 +138,9 @@ class Display:
         log10 of the largest |error| in each grid bin, taken over the full-resolution
         comparison grid (`harness.compare.metrics.binned_log_error`).
     sampled : tuple of str
-        Sources drawn on their own samples (data files): their trajectory, error and log error
-        are on their own times, not on ``grid``, and hold only the signals they have.
+        Sources with only some signals, off ``grid`` (data files): each holds only the signals it
+        has, on its own times, or, where it has more samples than ``grid``, on the points of
+        ``grid`` within its span (`resampled`).
     """
 
     grid: np.ndarray
@@ -212,9 +227,13 @@ class Run(Generic[PreparedT, DetailsT]):
     def display(self, signals: Sequence[str]) -> Display:
         """The run on its `display_grid`; the metrics stay those of the full-resolution comparison.
 
-        A data file is drawn on its own samples, not interpolated: its error is the one its
-        metrics measure, sample by sample, and its log error is that error's, unbinned.
+        A data file with no more samples than the grid is drawn on its own samples, not
+        interpolated: its error is the one its metrics measure, sample by sample, and its log
+        error is that error's, unbinned. A denser file is drawn on the grid (`resampled`), so
+        that a recording stays of the grid's size however many rows the file has; its log error
+        is still the largest over every sample in each bin.
         """
+        signals = self._checked_signals(signals)
         grid = display_grid(self.prepared.t_end, self.prepared.shortest_period)
         trajectories = {source: evaluate_within(solution, grid) for source, solution in self.solutions.items()}
         reference = trajectories["reference"]
@@ -224,9 +243,15 @@ class Run(Generic[PreparedT, DetailsT]):
         }
         for source, samples in self.comparison.samples.items():
             error = self.comparison.errors[source]
-            trajectories[source], errors[source] = samples, error
-            # Each sample is its own bin: the log of its own |error|, floored.
-            log_errors[source] = binned_log_error(error, samples.t, error, list(error.signals))
+            present = list(error.signals)
+            if samples.t.size > grid.size:
+                drawn = trajectories[source] = resampled(samples, grid)
+                errors[source] = difference(drawn, self.solutions["reference"].evaluate(drawn.t), present)
+                log_errors[source] = binned_log_error(error, drawn.t, errors[source], present)
+            else:
+                trajectories[source], errors[source] = samples, error
+                # Each sample is its own bin: the log of its own |error|, floored.
+                log_errors[source] = binned_log_error(error, samples.t, error, present)
         return Display(
             grid=grid,
             trajectories=trajectories,
@@ -235,10 +260,26 @@ class Run(Generic[PreparedT, DetailsT]):
             sampled=tuple(self.comparison.samples),
         )
 
+    def _checked_signals(self, signals: Sequence[str]) -> list[str]:
+        """``signals`` as a list of this run's signals, or `OptionError` naming them (a lone
+        string is refused, not read as its letters)."""
+        valid = ", ".join(self.signals)
+        if isinstance(signals, str) or not isinstance(signals, Sequence) or not all(isinstance(n, str) for n in signals):
+            raise OptionError(f"signals must be a list of signal names among {valid}, got {signals!r}", field="signals")
+        unknown = [name for name in signals if name not in self.signals]
+        if unknown:
+            raise OptionError(f"signals must be among {valid} (this run's), got {unknown[0]!r}", field="signals")
+        return list(signals)
+
     def export(self, signals: Sequence[str], grid: np.ndarray | None = None) -> RunExport:
         """The signals of every computed source on ``grid`` (default: the comparison grid), the
         metrics of every source (a data file's included, NaN where it has none) and the
-        versions. A data file's samples stay on their own times: ``comparison.samples``."""
+        versions. A data file's samples stay on their own times: ``comparison.samples``.
+
+        Raises `harness.core.errors.OptionError` for a signal this run does not compare
+        (`Run.signals`) or a lone string instead of a list.
+        """
+        signals = self._checked_signals(signals)
         if grid is None:
             trajectories = self.comparison.trajectories
             t = self.comparison.grid

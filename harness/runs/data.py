@@ -23,8 +23,9 @@ from __future__ import annotations
 import csv
 import dataclasses
 import os
+import warnings
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -59,10 +60,12 @@ class Convention:
         return f"{', '.join(self.columns)} with time column {self.time} (lengths in {self.lengths}{angles})"
 
 
-def conventions(system: System) -> tuple[Convention, Convention]:
-    """(the tau convention, the t_s convention) of ``system``'s signals."""
-    dimensionless = Convention("tau", {s: s for s in system.signals}, system.length_unit)
-    si = Convention("t_s", {(s if s in ANGLE_SIGNALS else f"{s}_m"): s for s in system.signals}, "m")
+def conventions(system: System, signals: Sequence[str] | None = None) -> tuple[Convention, Convention]:
+    """(the tau convention, the t_s convention) of a run's compared ``signals`` (default
+    ``system.signals``; a chain of N springs compares z1 ... zN and x)."""
+    signals = system.signals if signals is None else tuple(signals)
+    dimensionless = Convention("tau", {s: s for s in signals}, system.length_unit)
+    si = Convention("t_s", {(s if s in ANGLE_SIGNALS else f"{s}_m"): s for s in signals}, "m")
     return dimensionless, si
 
 
@@ -121,44 +124,92 @@ class _Table:
 
 
 def _read_csv(path: str) -> _Table:
+    """The header by the csv module, the rows by numpy in one pass (a file of millions of rows
+    is held once, as floats); a file numpy cannot read goes through `_read_csv_rows`, which
+    finds the row and column at fault."""
     try:
         with open(path, newline="", encoding="utf-8-sig") as file:
-            lines = list(csv.reader(file))
+            first = file.readline()
+            names = _header(path, first)
+            try:
+                with warnings.catch_warnings():  # no rows: refused below, in our words
+                    warnings.simplefilter("ignore", UserWarning)
+                    values = np.loadtxt(file, delimiter=",", dtype=float, ndmin=2, comments=None)
+            except ValueError:
+                values = None
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         raise _unreadable(path, error) from None
-    header_at = next((i for i, line in enumerate(lines) if line), None)
-    if header_at is None:
-        raise DataError(f"data file {path} must hold a header line and at least one row, got an empty file")
-    if header_at:
-        raise DataError(f"data file {path}: line 1 must be the header, got an empty line")
-    names = [name.strip() for name in lines[0]]
-    if names and names[0].startswith("#"):  # np.savetxt's default header: "# tau,x"
-        names[0] = names[0].lstrip("#").strip()
     table = _Table(path, "csv", names, [])
-    if all(_is_number(name) for name in names):
-        raise table.error(
-            f"header (line 1) must name the columns (a time column, then signals), got the numbers {','.join(names)}"
-        )
-    rows = lines[1:]
-    while rows and not rows[-1]:
-        rows.pop()
-    if not rows:
+    if values is None or (values.size and values.shape[1] != len(names)):
+        values = _read_csv_rows(table)
+    if values.shape[0] == 0:
         raise table.error("must hold at least one row after the header, got none")
-    for i, row in enumerate(rows):
-        if len(row) != len(names):
-            raise table.error(f"{table.row(i)} must have {len(names)} fields like the header, got {len(row)}")
-    try:
-        values = np.array(rows, dtype=float)
-    except ValueError:  # find the first cell that is not a number, in reading order
-        values = np.empty((len(rows), len(names)))
-        for i, row in enumerate(rows):
-            for j, cell in enumerate(row):
-                try:
-                    values[i, j] = float(cell)
-                except ValueError:
-                    raise table.error(f"{table.row(i)}, column {names[j]} must be a number, got {cell!r}") from None
     table.columns = list(values.T)
     return table
+
+
+#: Delimiters a CSV may have been written with instead of the comma.
+OTHER_DELIMITERS = {";": "semicolon", "\t": "tab", "|": "vertical bar"}
+
+
+def _header(path: str, line: str) -> list[str]:
+    """The column names of the header line (line 1), checked."""
+    if not line.strip("\r\n"):
+        if not line:
+            raise DataError(f"data file {path} must hold a header line and at least one row, got an empty file")
+        raise DataError(f"data file {path}: line 1 must be the header, got an empty line")
+    names = [name.strip() for name in next(csv.reader([line]))]
+    if names and names[0].startswith("#"):  # np.savetxt's default header: "# tau,x"
+        names[0] = names[0].lstrip("#").strip()
+    where = f"data file {path}: header (line 1)"
+    if len(names) == 1:
+        found = [(d, word) for d, word in OTHER_DELIMITERS.items() if d in names[0]]
+        if found:
+            delimiter, word = found[0]
+            raise DataError(
+                f"{where} must be comma-separated (tau,x,...), got one column {names[0]!r} separated by "
+                f"{word}s ({delimiter!r}); write the file with commas"
+            )
+    if all(_is_number(name) for name in names):
+        raise DataError(
+            f"{where} must name the columns (a time column, then signals), got the numbers {','.join(names)}"
+        )
+    for index, name in enumerate(names):
+        if index == 0 and (not name or name.startswith("Unnamed:")) and len(names) > 1:
+            raise DataError(
+                f"{where}, column 1 must name a time column or a signal, got {name!r}: it looks like a pandas index "
+                "(write the file with index=False)"
+            )
+        if not name and index == len(names) - 1:
+            raise DataError(f"{where} must not end with a comma (column {index + 1} has no name): remove the trailing comma from every line")
+        if not name:
+            raise DataError(f"{where}, column {index + 1} must have a name, got an empty one")
+    return names
+
+
+def _read_csv_rows(table: _Table) -> np.ndarray:
+    """The rows of a CSV that numpy could not read, cell by cell: the first field count or cell
+    that is wrong, in reading order, is refused with its row and column."""
+    try:
+        with open(table.path, newline="", encoding="utf-8-sig") as file:
+            rows = list(csv.reader(file))[1:]
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise _unreadable(table.path, error) from None
+    while rows and not rows[-1]:
+        rows.pop()
+    names = table.names
+    for i, row in enumerate(rows):
+        if len(row) != len(names):
+            trailing = " (a trailing comma?)" if len(row) == len(names) + 1 and not row[-1].strip() else ""
+            raise table.error(f"{table.row(i)} must have {len(names)} fields like the header, got {len(row)}{trailing}")
+    values = np.empty((len(rows), len(names)))
+    for i, row in enumerate(rows):
+        for j, cell in enumerate(row):
+            try:
+                values[i, j] = float(cell)
+            except ValueError:
+                raise table.error(f"{table.row(i)}, column {names[j]} must be a number, got {cell!r}") from None
+    return values
 
 
 def _is_number(text: str) -> bool:
@@ -192,23 +243,51 @@ def _unreadable(path: str, error: BaseException) -> DataError:
 
 
 def _read(path: str) -> _Table:
-    """The file's columns, NPZ by its content (a zip archive), CSV otherwise."""
+    """The file's columns, NPZ by its content (a zip archive), CSV otherwise; a file named
+    ``.npz`` that is not an archive is refused as such (not read as a CSV)."""
     try:
         with open(path, "rb") as file:
-            magic = file.read(4)
+            start = file.read(200)
     except OSError as error:
         raise _unreadable(path, error) from None
-    return _read_npz(path) if magic.startswith(b"PK") else _read_csv(path)
+    if start.startswith(b"PK"):
+        return _read_npz(path)
+    if path.lower().endswith(".npz"):
+        raise DataError(f"data file {path} is not an NPZ archive ({_looks_like(start)}); an NPZ is written by numpy.savez")
+    return _read_csv(path)
 
 
-def _convention(table: _Table, system: System) -> tuple[Convention, int]:
+def _looks_like(start: bytes) -> str:
+    """What the first bytes of a file look like, for a user who gave it the wrong name."""
+    try:
+        text = start.decode("utf-8")
+    except UnicodeDecodeError:
+        text = None
+    if text is None or not text.replace("\t", " ").replace("\r", "").replace("\n", "").isprintable():
+        return f"it starts with the bytes {start[:8]!r}"
+    line = text.splitlines()[0] if text.strip() else ""
+    if not line:
+        return "it is empty" if not start else "it holds blank lines only"
+    return f"it looks like text: {line[:60]!r}" + ("; name a CSV file .csv" if "," in line else "")
+
+
+def _case_hint(name: str, expected: Iterable[str]) -> str:
+    """A hint for a column name that is right but for its case (``TAU`` for ``tau``)."""
+    for wanted in expected:
+        if name != wanted and name.lower() == wanted.lower():
+            return f" (names are case-sensitive: {name!r} must be written {wanted!r})"
+    return ""
+
+
+def _convention(table: _Table, system: System, signals: Sequence[str] | None) -> tuple[Convention, int]:
     """The convention of the file's time column and that column's index."""
-    found = [(c, table.names.index(c.time)) for c in conventions(system) if c.time in table.names]
+    found = [(c, table.names.index(c.time)) for c in conventions(system, signals) if c.time in table.names]
     if not found:
         where = "header (line 1)" if table.kind == "csv" else "the arrays"
+        hint = next((h for h in (_case_hint(n, ("tau", "t_s")) for n in table.names) if h), "")
         raise table.error(
             f"{where} must name a time column, tau (lengths in {system.length_unit}) or t_s (seconds, lengths in m), "
-            f"got {', '.join(table.names)}"
+            f"got {', '.join(table.names)}{hint}"
         )
     if len(found) > 1:
         second = max(index for _, index in found)
@@ -217,10 +296,10 @@ def _convention(table: _Table, system: System) -> tuple[Convention, int]:
 
 
 def _signal_columns(
-    table: _Table, convention: Convention, time_index: int, system: System
+    table: _Table, convention: Convention, time_index: int, system: System, signals: Sequence[str] | None
 ) -> tuple[dict[str, int], list[str]]:
     """signal -> column index, and the ``_error`` columns ignored; unknown or repeated columns refused."""
-    every_name = {name for c in conventions(system) for name in c.columns}
+    every_name = {name for c in conventions(system, signals) for name in c.columns}
     used: dict[str, int] = {}
     ignored: list[str] = []
     seen: dict[str, int] = {}
@@ -235,11 +314,11 @@ def _signal_columns(
         elif name.endswith(ERROR_SUFFIX) and name[: -len(ERROR_SUFFIX)] in every_name:
             ignored.append(name)
         else:
-            owners = [c for c in conventions(system) if name in c.columns]
+            owners = [c for c in conventions(system, signals) if name in c.columns]
             other = f" ({name} goes with time column {owners[0].time}, lengths in {owners[0].lengths})" if owners else ""
             raise table.error(
                 f"{table.column(index)} must be one of {convention.describe()}, or a <signal>_error column "
-                f"(ignored){other}, got {name!r}"
+                f"(ignored){other}, got {name!r}{_case_hint(name, convention.columns)}"
             )
     if not used:
         where = "header (line 1)" if table.kind == "csv" else "the arrays"
@@ -267,7 +346,14 @@ def _check_rows(table: _Table, indices: Sequence[int]) -> None:
         raise table.error(f"{table.row(row)}, column {table.names[index]} must be finite, got {value!r}")
 
 
-def load_data(path: str | os.PathLike[str], *, system: System, scales: Scales, t_end: float) -> ExternalData:
+def load_data(
+    path: str | os.PathLike[str],
+    *,
+    system: System,
+    scales: Scales,
+    t_end: float,
+    signals: Sequence[str] | None = None,
+) -> ExternalData:
     """Read a data file as the source `DATA_SOURCE` of a run of ``system`` lasting ``t_end``.
 
     Parameters
@@ -280,6 +366,9 @@ def load_data(path: str | os.PathLike[str], *, system: System, scales: Scales, t
         The case's scales: omega and the length for a file in seconds and metres.
     t_end : float
         The end of the run (tau).
+    signals : sequence of str, optional
+        The run's compared signals, which the file may hold (default ``system.signals``; a
+        chain of N springs: z1 ... zN and x, `harness.runs.base.Prepared.signals`).
 
     Raises
     ------
@@ -288,11 +377,11 @@ def load_data(path: str | os.PathLike[str], *, system: System, scales: Scales, t
     """
     path = os.fspath(path)
     table = _read(path)
-    convention, time_index = _convention(table, system)
-    used, ignored = _signal_columns(table, convention, time_index, system)
+    convention, time_index = _convention(table, system, signals)
+    used, ignored = _signal_columns(table, convention, time_index, system, signals)
     _check_rows(table, [time_index, *used.values()])
     in_seconds = convention.time == "t_s"
-    time = table.columns[time_index].astype(float)
+    time = np.asarray(table.columns[time_index], dtype=float)
     steps = np.flatnonzero(~(np.diff(time) > 0.0))
     if steps.size:
         row = int(steps[0]) + 1
@@ -311,8 +400,9 @@ def load_data(path: str | os.PathLike[str], *, system: System, scales: Scales, t
             f"relative), got {float(time[row])!r}"
         )
     signals = {}
-    for signal, index in sorted(used.items(), key=lambda item: system.signals.index(item[0])):
-        values = table.columns[index].astype(float)
+    order = list(convention.columns.values())
+    for signal, index in sorted(used.items(), key=lambda item: order.index(item[0])):
+        values = np.asarray(table.columns[index], dtype=float)
         signals[signal] = values / scales.length if in_seconds and signal not in ANGLE_SIGNALS else values
     samples = Trajectory(DATA_SOURCE, np.clip(tau, 0.0, t_end), signals)
     return ExternalData(

@@ -13,7 +13,7 @@ from harness.compare.comparison import compare
 from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_length_flags
 from harness.compare.metrics import max_abs_difference
 from harness.core.case import ScaledCase
-from harness.core.errors import ParameterError
+from harness.core.errors import OptionError, ParameterError
 from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.trajectory import Solution
 from harness.runs.base import Run, RunOptions
@@ -33,10 +33,11 @@ def signals_of(chain: SeriesChain) -> tuple[str, ...]:
     (``OSCILLATOR.signals`` for the paper's two springs)."""
     return (*(f"z{i}" for i in range(1, len(chain.springs) + 1)), "x")
 
-#: Why a chain other than the paper's has no MSM source, and what stands in.
+#: Why a chain other than the paper's has no MSM source.
+CHAIN_HAS_NO_MSM = "the MSM (29)-(33) is for the paper's two cubic springs"
+#: ... and what stands in.
 CHAIN_MSM_REASON = (
-    "the MSM (29)-(33) is for the paper's two cubic springs; the Lindstedt-Poincare solution derived for "
-    "these springs is the formula source ('derived')"
+    f"{CHAIN_HAS_NO_MSM}; the Lindstedt-Poincare solution derived for these springs is the formula source ('derived')"
 )
 #: The order of the derived source: the frequency to A^2, the waveforms to A^3, as the MSM's second order.
 DERIVED_ORDER = 2
@@ -87,6 +88,11 @@ class PreparedOscillator:
         """The exact period: the motion has one mode."""
         return self.exact_period
 
+    @property
+    def signals(self) -> tuple[str, ...]:
+        """The compared signals of the chain (`signals_of`)."""
+        return signals_of(self.chain)
+
 
 @dataclasses.dataclass(frozen=True)
 class OscillatorDetails:
@@ -102,6 +108,9 @@ class OscillatorDetails:
         What a junction of mass mu should cause, to first order (`exact.junction_inertia_time_scale`).
     junction_residual : float
         The reference's largest violation of the balance (6) on the grid.
+    msm_reason : str
+        Why the MSM applies or not, and what formula source stands in: the one text of the
+        summary's MSM line and of the ``msm_not_applicable`` flag (`msm_reason`).
     """
 
     waveform_errors: dict[str, float] | None
@@ -109,6 +118,7 @@ class OscillatorDetails:
     mujoco_predicted_period: float
     mujoco_predicted_x_error: float
     junction_residual: float
+    msm_reason: str = ""
 
 
 OscillatorRun = Run[PreparedOscillator, OscillatorDetails]
@@ -120,6 +130,13 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
     chain = params.chain
     initial = scaled.case.initial
     if isinstance(params, ChainParams):
+        if options.msm_order is not msm.MsmOrder.SECOND:
+            raise OptionError(
+                f"msm_order must be left out for a chain other than the paper's two cubic springs ({CHAIN_HAS_NO_MSM}; "
+                f"the formula source is the Lindstedt-Poincare solution derived to order {DERIVED_ORDER}), "
+                f"got {options.msm_order.value!r}",
+                field="msm_order",
+            )
         # The schema gives a general chain a body state only.
         state = initial
         inversion = msm.Inversion(None, CHAIN_MSM_REASON)
@@ -129,7 +146,8 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
             raise ParameterError(
                 f"b0 must be < {fold:.4g} at psi0 = {initial.psi0:g}, the fold of eqs. (31)-(32) at lam = "
                 f"{params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g} (beyond it the MSM "
-                f"amplitude is the image of no state on its branch; give z0, v0 instead), got {initial.b0!r}"
+                f"amplitude is the image of no state on its branch; give z0, v0 instead), got {initial.b0!r}",
+                field="b0",
             )
         state = msm.initial_state(params, initial)
         inversion = msm.Inversion(initial, "given as (b0, psi0)")
@@ -165,16 +183,23 @@ def derived_source(prepared: PreparedOscillator) -> tuple[LindstedtSolution | No
         return None, str(error)
 
 
+def msm_reason(prepared: PreparedOscillator, no_derived: str | None) -> str:
+    """Why the MSM applies or not (``prepared.inversion.reason``), for a chain whose formula
+    source could not be derived (``no_derived`` says why) without claiming that it was."""
+    if no_derived is None:
+        return prepared.inversion.reason
+    return f"{CHAIN_HAS_NO_MSM}; no derived source either: {no_derived}"
+
+
 def _flags(
-    prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform_errors, *, no_derived: str | None = None
+    prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform_errors, *, reason: str
 ) -> tuple[Flag, ...]:
     turning = prepared.turning
     # Odd laws move symmetrically: each spring's least elongation is minus its amplitude.
     least = turning.lower.elongations if turning.lower is not None else [-z for z in turning.elongations]
     flags = negative_length_flags(prepared.scaled.case.params.rest_lengths, least, unit="L")
     if not prepared.inversion.applicable:
-        missing = f"; no derived source either: {no_derived}" if no_derived else ""
-        flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {prepared.inversion.reason}{missing}"))
+        flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {reason}"))
     elif msm_solution is not None:
         period_error = abs(msm_solution.period - prepared.exact_period) / prepared.exact_period
         waveform_error = waveform_errors["x"] / prepared.turning.x
@@ -245,13 +270,14 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         mujoco_predicted_period=prepared.exact_period * time_scale,
         mujoco_predicted_x_error=predicted_junction_inertia_error(reference, grid, time_scale),
         junction_residual=float(np.max(reference.junction_residual(grid))),
+        msm_reason=msm_reason(prepared, no_derived),
     )
     return Run(
         system=OSCILLATOR.name,
         prepared=prepared,
         solutions={solution.source: solution for solution in (reference, *sources)},
         comparison=comparison,
-        flags=_flags(prepared, mujoco_solution, msm_solution, waveform_errors, no_derived=no_derived),
+        flags=_flags(prepared, mujoco_solution, msm_solution, waveform_errors, reason=details.msm_reason),
         details=details,
         wall_seconds=time.perf_counter() - started,
     )

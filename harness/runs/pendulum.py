@@ -96,6 +96,11 @@ class PreparedPendulum:
         """The shorter linear period, longitudinal or swing (`linear_periods`)."""
         return min(linear_periods(self.params.chain, self.params.w))
 
+    @property
+    def signals(self) -> tuple[str, ...]:
+        """The compared signals: z1, z2, phi."""
+        return SIGNALS
+
 
 @dataclasses.dataclass(frozen=True)
 class PendulumDetails:

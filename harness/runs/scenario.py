@@ -73,7 +73,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import enum
 import hashlib
 import json
 import math
@@ -201,8 +200,10 @@ class Scenario:
         except ScenarioError:
             raise
         except HarnessInputError as error:
-            where = "" if error.field in extra or error.field in options else self._key_path(error.field)
-            raise ScenarioError(f"{self.source}: {where}{error}", field=error.field) from None
+            # A value the caller gave is not the file's: it keeps its own field.
+            path = None if error.field in extra or error.field in options else self._key_path(error.field)
+            where = f"{path}: " if path else ""
+            raise ScenarioError(f"{self.source}: {where}{error}", field=path or error.field) from None
         # The outputs are named after the scenario.
         case = dataclasses.replace(prepared.scaled.case, name=self.name)
         return dataclasses.replace(prepared, scaled=dataclasses.replace(prepared.scaled, case=case))
@@ -236,16 +237,16 @@ class Scenario:
             values.update({n: float(getattr(form, n)) for n in schema.physical_names})
         return {**values, **extra}, springs
 
-    def _key_path(self, field: str | None) -> str:
-        """``section.key: `` of a field the file gives, else nothing."""
+    def _key_path(self, field: str | None) -> str | None:
+        """The key path (``section.key``) of a field the file gives, else None."""
         schema = RUNNERS[self.system].system.schema
         if field in self.overrides:
             if any(field in group.names for group in schema.initial_groups.values()):
-                return f"initial.{field}: "
-            return f"{'body' if self.springs else 'parameters'}.{field}: "
+                return f"initial.{field}"
+            return f"{'body' if self.springs else 'parameters'}.{field}"
         if field in self.options:
-            return f"run.{field}: "
-        return ""
+            return f"run.{field}"
+        return None
 
 
 def _fail(source: str, path: str, message: str) -> ScenarioError:
@@ -416,7 +417,8 @@ def parse_scenario(
     """
     _check_keys(source, "", document, TOP_KEYS)
     version = document.get("format_version")
-    if isinstance(version, bool) or version != FORMAT_VERSION:
+    # An integer: TOML's true is no version (though True == 1 in Python), nor is 1.0.
+    if isinstance(version, bool) or not isinstance(version, int) or version != FORMAT_VERSION:
         raise _fail(source, "format_version", f"must be the integer {FORMAT_VERSION}, got {version!r}")
     system = document.get("system")
     if system not in RUNNERS:

@@ -31,25 +31,32 @@ differ), so there its truncation error is O(A^(order + 1)).
 The series work is done once per (order, amplitude definition) on placeholder symbols (the
 coefficients of the laws) and the inputs go in at the end: sympy is slow at expanding series
 whose coefficients are rational functions of the parameters. Results are cached in memory and
-on disk (`derive`).
+on disk (`derive`). The disk cache is text, never code: JSON holding each expression as sympy
+prints it, read back by the whitelisted walker `harness.core.expression` with the
+derivation's own symbols; laws given as text go through the same walker.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import enum
 import functools
 import hashlib
+import json
+import math
 import os
-import pickle
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 import sympy as sp
+from sympy.printing.str import StrPrinter
 
+from harness.core import expression as formulas
 from harness.core.errors import OptionError, ParameterError
+from harness.core.version import __version__
 
 #: The variable of a spring law f(z).
 Z = sp.Symbol("z")
@@ -64,7 +71,12 @@ PSI0 = sp.Symbol("psi0")
 _RESERVED = frozenset({X, A, THETA, PSI0})
 
 #: Bump when the derivation's results change, so stale disk-cache entries are not read.
-_FORMAT = 1
+_FORMAT = 2
+#: The versions a cached derivation depends on: sympy's canonical forms, harness's algorithm.
+_VERSIONS = (f"sympy {sp.__version__}", f"harness {__version__}")
+#: Laws and stiffnesses given as text: numbers, z, pi, E, arithmetic and smooth functions.
+_LAW_GRAMMAR = formulas.Grammar({Z.name: Z}, constants=formulas.CONSTANTS)
+_NUMBER_GRAMMAR = formulas.Grammar({}, constants=formulas.CONSTANTS)
 
 
 class Measure(enum.Enum):
@@ -172,7 +184,7 @@ class Derivation:
         """The same derivation with parameters replaced (e.g. numbers for a symbolic derivation)."""
 
         def put(expression):
-            return sp.sympify(expression).xreplace({k: sp.sympify(v) for k, v in values.items()})
+            return sp.sympify(expression, strict=True).xreplace({k: sp.sympify(v, strict=True) for k, v in values.items()})
 
         return dataclasses.replace(
             self,
@@ -240,9 +252,9 @@ def derive(
     Parameters
     ----------
     laws : sequence of sympy.Expr or str
-        Each f_i(z) in the symbol `Z` (any symbol named z; a string is parsed by sympy: give
-        only trusted text), analytic at 0, f_i(0) = 0, f_i'(0) > 0; other symbols
-        are parameters (assumed to keep f_i'(0) > 0 and c_i > 0).
+        Each f_i(z) in the symbol `Z` (any symbol named z; a string is read by the whitelisted
+        walker `harness.core.expression`, in z alone), analytic at 0, f_i(0) = 0, f_i'(0) > 0;
+        other symbols are parameters (assumed to keep f_i'(0) > 0 and c_i > 0).
     stiffnesses : sequence of numbers or sympy expressions
         c_i > 0 (units of k_e).
     order : int
@@ -258,8 +270,11 @@ def derive(
     Notes
     -----
     A call with the same inputs (compared by `sympy.srepr`) is answered from memory, else from
-    the disk cache ``$HARNESS_CACHE/derivations/<sha256>.pkl`` (``~/.cache/harness`` without
-    ``HARNESS_CACHE``), written atomically; an unreadable cache file is ignored and rewritten.
+    the disk cache ``$HARNESS_CACHE/derivations/<sha256>.json`` (``~/.cache/harness`` without
+    ``HARNESS_CACHE``), keyed on the inputs and the sympy and harness versions and written
+    atomically. It holds text (`_to_text`), which is read back by the whitelisted walker, never
+    executed; an entry that does not parse is ignored and rewritten, and a derivation whose
+    text would not read back exactly is not stored.
     """
     laws = tuple(_checked_law(f, i) for i, f in enumerate(laws))
     stiffnesses = tuple(_checked_stiffness(c, i) for i, c in enumerate(stiffnesses))
@@ -271,7 +286,7 @@ def derive(
         raise OptionError(f"order must be an integer >= 0, got {order!r}")
     amplitude.spring(len(laws))
     key = "\n".join(
-        [f"format {_FORMAT}", f"order {order}", f"amplitude {amplitude.signal} {amplitude.measure.value}"]
+        [f"format {_FORMAT}", *_VERSIONS, f"order {order}", f"amplitude {amplitude.signal} {amplitude.measure.value}"]
         + [f"law {sp.srepr(f)}" for f in laws]
         + [f"stiffness {sp.srepr(c)}" for c in stiffnesses]
     )
@@ -322,49 +337,156 @@ class _Inputs:
 
 @functools.cache
 def _cached(inputs: _Inputs) -> Derivation:
-    path = cache_directory() / f"{hashlib.sha256(inputs.key.encode()).hexdigest()}.pkl"
-    loaded = _load(path, inputs.key)
+    path = cache_directory() / f"{hashlib.sha256(inputs.key.encode()).hexdigest()}.json"
+    loaded = _load(path, inputs)
     if loaded is not None:
         _COUNTS["disk"] += 1
         return loaded
     derivation = _derive(inputs.laws, inputs.stiffnesses, inputs.order, inputs.amplitude)
     _COUNTS["derived"] += 1
-    _store(path, inputs.key, derivation)
+    text = _to_text(inputs, derivation)
+    if text is not None:
+        _store(path, text)
     return derivation
 
 
-def _load(path: Path, key: str) -> Derivation | None:
+class _ExactPrinter(StrPrinter):
+    """`sympy.sstr` with each Float as the shortest text of its double, which reads back exactly."""
+
+    def _print_Float(self, expr: sp.Float) -> str:
+        if expr._prec != 53:
+            raise _NotText(f"a Float of {expr._prec} bits")
+        return repr(float(expr))
+
+
+class _NotText(Exception):
+    """A derivation that has no exact text form (a Float of other precision); it is not cached."""
+
+
+def _cache_symbols(inputs: _Inputs) -> list[sp.Symbol]:
+    """The symbols of a derivation's results, in a fixed order: X, A and the parameters by name."""
+    parameters = set().union(*(e.free_symbols for e in (*inputs.laws, *inputs.stiffnesses))) - {Z}
+    return [X, A, *sorted(parameters, key=sp.srepr)]
+
+
+def _cache_grammar(inputs: _Inputs) -> tuple[formulas.Grammar, dict[sp.Symbol, sp.Symbol]]:
+    """The walker's grammar for a cached entry, with the names s0, s1, ... the text gives the
+    symbols (any name is then readable, even a Python keyword such as ``lambda``), and the map
+    from the symbols to those names."""
+    symbols = _cache_symbols(inputs)
+    names = {symbol: sp.Symbol(f"s{i}") for i, symbol in enumerate(symbols)}
+    grammar = formulas.Grammar(
+        {name.name: symbol for symbol, name in names.items()},
+        constants=formulas.CONSTANTS,
+        # Sizes of exact results, not of user input: long sums, long rationals.
+        max_length=10**7,
+        max_nodes=10**7,
+        max_depth=200,
+        max_literal_chars=300,
+        max_magnitude=math.inf,
+    )
+    return grammar, names
+
+
+def _to_text(inputs: _Inputs, derivation: Derivation) -> str | None:
+    """The cache entry of ``derivation``: JSON of its key and results, each expression printed
+    by `_ExactPrinter`; None where that text would not read back to the same expressions."""
+    _, names = _cache_grammar(inputs)
+    printer = _ExactPrinter()
+
+    def text(expression: sp.Expr) -> str:
+        return printer.doprint(expression.xreplace(names))
+
     try:
-        with path.open("rb") as file:
-            stored = pickle.load(file)
-        if stored["key"] != key:
+        entry = {
+            "key": inputs.key,
+            "symbols": [str(symbol) for symbol in names],
+            "effective_law": text(derivation.effective_law),
+            "frequency": text(derivation.frequency),
+            "harmonics": [[text(c) for c in row] for row in derivation.harmonics],
+        }
+    except _NotText:
+        return None
+    serialised = json.dumps(entry, indent=1)
+    try:
+        if _from_text(serialised, inputs) != derivation:
             return None
-        return Derivation(**stored["fields"])
+    except (ValueError, KeyError, TypeError, RecursionError):  # ValueError: ParameterError of the walker too
+        return None
+    return serialised
+
+
+def _from_text(serialised: str, inputs: _Inputs) -> Derivation | None:
+    """The derivation of a cache entry (`_to_text`) for ``inputs``; None if it is another's."""
+    entry = json.loads(serialised)
+    if not isinstance(entry, dict) or entry.get("key") != inputs.key:
+        return None
+    grammar, _ = _cache_grammar(inputs)
+
+    def read(text) -> sp.Expr:
+        return formulas.parse(text, grammar, what="cached derivation")
+
+    harmonics = entry["harmonics"]
+    if not isinstance(harmonics, list) or not all(isinstance(row, list) for row in harmonics):
+        raise ValueError(f"cached harmonics must be a list of lists, got {type(harmonics).__name__}")
+    return Derivation(
+        laws=inputs.laws,
+        stiffnesses=inputs.stiffnesses,
+        order=inputs.order,
+        amplitude=inputs.amplitude,
+        effective_law=read(entry["effective_law"]),
+        frequency=read(entry["frequency"]),
+        signals=("x", *(f"z{i + 1}" for i in range(len(inputs.laws)))),
+        harmonics=tuple(tuple(read(c) for c in row) for row in harmonics),
+    )
+
+
+def _load(path: Path, inputs: _Inputs) -> Derivation | None:
+    try:
+        return _from_text(path.read_text(encoding="utf-8"), inputs)
     except FileNotFoundError:
         return None
     except Exception:  # noqa: BLE001 - any unreadable entry (truncated, foreign, old format) is rederived
         return None
 
 
-def _store(path: Path, key: str, derivation: Derivation) -> None:
+def _store(path: Path, text: str) -> None:
+    temporary: Path | None = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile("wb", dir=path.parent, suffix=".tmp", delete=False) as file:
-            pickle.dump({"key": key, "fields": derivation.__getstate__()}, file)
-        os.replace(file.name, path)
+        with tempfile.NamedTemporaryFile("w", encoding="utf-8", dir=path.parent, suffix=".tmp", delete=False) as file:
+            temporary = Path(file.name)
+            file.write(text)
+        os.replace(temporary, path)
+        temporary = None
     except OSError:
         # The cache is an optimisation: a read-only or full disk must not fail the derivation.
         return
+    finally:
+        # On any failure, an interrupt included, no temporary file is left behind.
+        if temporary is not None:
+            with contextlib.suppress(OSError):
+                temporary.unlink()
 
 
 # --- input checks ------------------------------------------------------------------------------
 
 
+def _sympy(value, grammar: formulas.Grammar, name: str) -> sp.Expr:
+    """A sympy expression or a number as is; text through the whitelisted walker, never sympify."""
+    if isinstance(value, str):
+        return formulas.parse(value, grammar, what=name)
+    try:
+        return sp.sympify(value, strict=True)
+    except sp.SympifyError:
+        raise ParameterError(f"{name} must be a sympy expression, a number or text, got {value!r}") from None
+
+
 def _checked_law(law, index: int) -> sp.Expr:
-    law = sp.sympify(law)
+    name = f"law {index + 1}"
+    law = _sympy(law, _LAW_GRAMMAR, name)
     # A z with assumptions (e.g. real=True, as `harness.core.laws` parses) is the same variable.
     law = law.xreplace({s: Z for s in law.free_symbols if isinstance(s, sp.Symbol) and s.name == Z.name})
-    name = f"law {index + 1}"
     if Z not in law.free_symbols:
         raise ParameterError(f"{name} must be an expression in the symbol z, got {law}")
     reserved = law.free_symbols & _RESERVED
@@ -380,22 +502,53 @@ def _checked_law(law, index: int) -> sp.Expr:
 
 
 def _checked_stiffness(stiffness, index: int) -> sp.Expr:
-    value = sp.sympify(stiffness)
+    value = _sympy(stiffness, _NUMBER_GRAMMAR, f"stiffness {index + 1}")
     if (value.is_number and not (value.is_real and value > 0)) or value.is_nonpositive:
         raise ParameterError(f"stiffness {index + 1} must be > 0, got {value}")
     return value
 
 
 def _series_coefficients(law: sp.Expr, degree: int, index: int) -> list[sp.Expr]:
-    """[0, f_1, ..., f_degree]: the Taylor coefficients of the law at z = 0."""
-    if law.is_polynomial(Z):
-        poly = sp.Poly(sp.expand(law), Z)
-        return [sp.Integer(0)] + [poly.coeff_monomial(Z**m) for m in range(1, degree + 1)]
-    expansion = sp.series(law, Z, 0, degree + 1).removeO()
+    """[0, f_1, ..., f_degree]: the Taylor coefficients of the law at z = 0 (`_taylor`)."""
+    return [sp.Integer(0)] + _taylor(law, degree, index)[1:]
+
+
+def _taylor(expression: sp.Expr, degree: int, index: int) -> list[sp.Expr]:
+    """[c_0, ..., c_degree] of ``expression`` at z = 0, by truncated series arithmetic over its tree.
+
+    Sums, products and non-negative integer powers are combined truncated at z^degree, so a
+    power is never expanded whole: (1 + z + ... + z^9)^64 has ~1e11 terms expanded, and its
+    first few coefficients take milliseconds. Other nodes (functions, other powers) go to
+    `sympy.series`; an expansion that is not a power series (z^(3/2)) is refused.
+    """
+    zero = sp.Integer(0)
+    if Z not in expression.free_symbols:
+        return [expression] + [zero] * degree
+    if expression == Z:
+        return [zero, sp.Integer(1)] + [zero] * (degree - 1)
+    if isinstance(expression, sp.Add):
+        parts = [_taylor(term, degree, index) for term in expression.args]
+        return [sp.expand(sum(column, zero)) for column in zip(*parts)]
+    if isinstance(expression, sp.Mul):
+        result = [sp.Integer(1)] + [zero] * degree
+        for factor in expression.args:
+            result = _mul(result, _taylor(factor, degree, index), degree)
+        return result
+    if isinstance(expression, sp.Pow) and expression.exp.is_Integer and expression.exp >= 0:
+        base, exponent = _taylor(expression.base, degree, index), int(expression.exp)
+        result = [sp.Integer(1)] + [zero] * degree
+        while exponent:  # by squaring
+            if exponent & 1:
+                result = _mul(result, base, degree)
+            exponent >>= 1
+            if exponent:
+                base = _mul(base, base, degree)
+        return result
+    expansion = sp.series(expression, Z, 0, degree + 1).removeO()
     if not expansion.is_polynomial(Z):
-        raise ParameterError(f"law {index + 1} must be analytic at z = 0, got the expansion {expansion}")
+        raise ParameterError(f"law {index + 1} must be analytic at z = 0, got the expansion {expansion} of {expression}")
     expansion = sp.expand(expansion)
-    return [sp.Integer(0)] + [sp.cancel(expansion.coeff(Z, m)) for m in range(1, degree + 1)]
+    return [sp.cancel(expansion.coeff(Z, m)) for m in range(degree + 1)]
 
 
 # --- truncated power series [c_0, c_1, ..., c_M] and their universal operations ------------------

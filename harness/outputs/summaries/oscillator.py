@@ -45,6 +45,9 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
     scales = prepared.scaled.scales
     amplitudes = reference_amplitudes(run.comparison, run.signals)
     waveform_errors = {"msm": per_signal(run.details.waveform_errors, run.signals)}
+    # One spring has no junction: nothing for a junction mass mu to predict.
+    junction = len(prepared.chain.springs) > 1
+    predicted_x_error = run.details.mujoco_predicted_x_error if junction else None
     data = {
         "system": "oscillator",
         "name": prepared.scaled.case.name,
@@ -69,7 +72,7 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
             "msm": number(metrics["msm"].period) if "msm" in metrics else None,
             "msm_eq33": run.details.msm_period_eq33,
             "mujoco": number(metrics["mujoco"].period),
-            "mujoco_predicted": run.details.mujoco_predicted_period,
+            "mujoco_predicted": run.details.mujoco_predicted_period if junction else None,
             # A data file's, measured on its samples.
             **{s: number(metrics[s].period) for s in sources if s not in STANDARD_SOURCES},
         },
@@ -84,12 +87,12 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
         "first_period_errors_relative": relative_block(first_period_errors, amplitudes),
         "waveform_errors": waveform_errors,
         "waveform_errors_relative": relative_block(waveform_errors, amplitudes),
-        "mujoco_predicted_x_error": run.details.mujoco_predicted_x_error,
+        "mujoco_predicted_x_error": predicted_x_error,
         "amplitude": {source: number(m.amplitude) for source, m in metrics.items()},
         "energy_drift": {source: number(m.energy_drift) for source, m in metrics.items()},
         "junction_residual": run.details.junction_residual,
         "msm_applicable": prepared.inversion.applicable,
-        "msm_reason": prepared.inversion.reason,
+        "msm_reason": run.details.msm_reason or prepared.inversion.reason,
         **data_fields(run, run.signals, "L"),
         **run_fields(
             run,
@@ -118,13 +121,16 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
             "msm",
             error_cell(waveform_errors["msm"]["x"], data["waveform_errors_relative"]["msm"]["x"]),
         ),
-        single_source_row(
-            "max |x - ref| predicted (mu)",
-            sources,
-            "mujoco",
-            error_cell(data["mujoco_predicted_x_error"], relative(data["mujoco_predicted_x_error"], amplitudes["x"])),
-        ),
     ]
+    if junction:
+        rows.append(
+            single_source_row(
+                "max |x - ref| predicted (mu)",
+                sources,
+                "mujoco",
+                error_cell(predicted_x_error, relative(predicted_x_error, amplitudes["x"])),
+            )
+        )
     msm_measured = None
     if period["msm_eq33"] is not None:
         # What the msm_poor flag measures: the MSM's period 2 pi / Gamma = (33) against the exact
@@ -136,15 +142,31 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
     notes = common_notes(
         data,
         msm_measured=msm_measured,
-        mujoco_notes=dominance_note(errors["mujoco"]["x"], number(data["mujoco_predicted_x_error"])),
+        mujoco_notes=dominance_note(errors["mujoco"]["x"], number(predicted_x_error)) if junction else (),
     )
-    springs = (
-        params.describe() if hasattr(params, "springs")
-        else f"lam = {params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g}"
-    )
+    if hasattr(params, "springs"):
+        springs = " + ".join(_spring_words(spring) for spring in params.springs)
+        units = "time tau, lengths L, stiffnesses in k_e = 1 / (1/k1 + ... + 1/kN)"
+    else:
+        springs = f"lam = {params.lam:g}, alpha1 = {params.alpha1:g}, alpha2 = {params.alpha2:g}"
+        units = "time tau, lengths L"
     title = (
         f"{data['name']}: {springs}; "
         f"z0 = {prepared.state.z0:.6g}, v0 = {prepared.state.v0:.6g}; {prepared.options.periods:g} periods "
-        "(time tau, lengths L)"
+        f"({units})"
     )
     return Summary(data=data, sources=sources, rows=rows, notes=notes, title=title)
+
+
+#: The dimensionless name of a law's key in the title (``Lambda`` scaled by L^2 is alpha).
+_DIMENSIONLESS_KEYS = {"Lambda": "alpha"}
+
+
+def _spring_words(spring) -> str:
+    """A dimensionless spring of the chain as the title shows it: ``cubic(stiffness 1.12 k_e,
+    alpha=0.8)``, its stiffness in units of the chain's effective one."""
+    values = "".join(
+        f", {_DIMENSIONLESS_KEYS.get(key, key)}={value if isinstance(value, str) else format(value, 'g')}"
+        for key, value in spring.values
+    )
+    return f"{spring.law}(stiffness {spring.k:.4g} k_e{values})"

@@ -29,8 +29,9 @@ from harness.solvers.mujoco import callback
 from harness.solvers.mujoco.options import Integrator, MujocoOptions, Stiffness, Timestep, steps_to
 
 
-#: Called as ``progress(steps_done, steps_total)`` every `_CHECK_EVERY` steps of `run_steps`,
-#: when a caller (the CLI's progress bar) sets it; stepping itself never prints.
+#: Called as ``progress(steps_done, steps_total)`` every `_CHECK_EVERY` steps of `run_steps`, and
+#: as ``progress(steps_total, steps_total)`` once its stepping is over, when a caller (the CLI's
+#: progress bar) sets it; stepping itself never prints.
 STEP_PROGRESS: contextvars.ContextVar[Callable[[int, int], None] | None] = contextvars.ContextVar(
     "step_progress", default=None
 )
@@ -289,6 +290,8 @@ def run_steps(
                     break
         wall = time.perf_counter() - started
         warned = data.warning[badqacc].number > 0
+    if report is not None:
+        report(steps, steps)  # the stepping is over (a diverged run's ends early)
 
     return cut_at_divergence(times, qpos, qvel, done=done, warned=warned, bound=bound, omega=omega, wall=wall)
 

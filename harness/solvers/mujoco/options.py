@@ -5,7 +5,7 @@ This module does not import MuJoCo, so a run's options are validated before the 
 The stiffest motion of the tiny-mass model is the junctions' own (fast) motion. With the body
 held, junctions of mass mu m between springs of stiffness kappa_i = k_i f_i'(Z_i) oscillate in
 modes of frequencies omega^2 = eigenvalues of K / (mu m), K tridiagonal with K_kk = kappa_k +
-kappa_(k+1) and K_k,k+1 = -kappa_(k+1) (`harness.systems.oscillator.equations.junction_frequency`).
+kappa_(k+1) and K_k,k+1 = -kappa_(k+1) (`harness.core.springs.junction_frequency`).
 In tau units, with c_i = k_i / k_e, and for one junction (N = 2),
 
     omega_j,max^2 = (c1 f1'(Z1max) + c2 f2'(Z2max)) / mu.
@@ -35,7 +35,7 @@ import numpy as np
 from harness.core.errors import OptionError
 from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.validation import require_finite
-from harness.systems.oscillator.equations import junction_frequency
+from harness.core.springs import junction_frequency
 
 
 class Integrator(enum.Enum):

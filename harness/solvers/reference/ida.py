@@ -115,8 +115,18 @@ def solve_oscillator_ida(
         If t_eval is not a strictly increasing 1-D array in [0, inf) ending at > 0.
     RuntimeError
         If IDA fails; the message is IDA's.
+    ModuleNotFoundError
+        If scikit-sundae is not installed (the ``ida`` extra); the message says how to install it.
     """
-    from sksundae.ida import IDA
+    try:
+        from sksundae.ida import IDA
+    except ModuleNotFoundError as error:
+        # IDA is an extra (only `harness bench` and the tests use it): say how to get it.
+        raise ModuleNotFoundError(
+            "SUNDIALS IDA (scikit-sundae) is not installed; it is an optional dependency of harness: "
+            "pip install 'harness[ida]'",
+            name=error.name,
+        ) from None
 
     t_eval = np.asarray(t_eval, dtype=float)
     if t_eval.ndim != 1 or t_eval.size == 0 or t_eval[0] < 0.0 or t_eval[-1] <= 0.0 or np.any(np.diff(t_eval) <= 0.0):

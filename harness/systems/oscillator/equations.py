@@ -12,14 +12,11 @@ passive callback) are tested against them.
 from __future__ import annotations
 
 import dataclasses
-import functools
-import math
-import operator
 from collections.abc import Callable
 
 import numpy as np
 
-from harness.core.springs import SeriesChain
+from harness.core.springs import JunctionBalance, SeriesChain, junction_balance, junction_stiffnesses
 
 
 def energy(chain: SeriesChain, elongations, v, *, mu: float = 0.0, junction_rates=()):
@@ -51,86 +48,6 @@ def reduced_rhs(chain: SeriesChain) -> Callable[[float, np.ndarray], list[float]
         return [y[1] / chain.compliance(chain.elongations(force)), -force]
 
     return rhs
-
-
-def _total(terms):
-    """terms[0] + terms[1] + ...: no leading 0, so a single term is returned bit for bit."""
-    return functools.reduce(operator.add, terms)
-
-
-@dataclasses.dataclass(frozen=True)
-class JunctionBalance:
-    """The massless junctions at body displacement x (elementwise for arrays of x).
-
-    Junction k (k = 1..N-1) sits between springs k and k+1, at y_k = z_1 + ... + z_k from its rest
-    position, where every spring carries the chain force F.
-
-    Attributes
-    ----------
-    force : float or ndarray
-        F.
-    elongations : tuple
-        z_i, i = 1..N.
-    positions : tuple
-        y_k.
-    sensitivities : tuple
-        s_k = dy_k/dx = G_k / (G_k + H_k), with the compliances g_i = 1/(c_i f_i'(z_i)) summed on
-        either side of the junction, G_k = g_1 + ... + g_k and H_k = g_(k+1) + ... + g_N.
-    curvatures : tuple
-        ds_k/dx = (G_k' H_k - G_k H_k') / (G_k + H_k)^2 (' = d/dx).
-    """
-
-    force: object
-    elongations: tuple
-    positions: tuple
-    sensitivities: tuple
-    curvatures: tuple
-
-
-def junction_balance(chain: SeriesChain, x) -> JunctionBalance:
-    """Where the massless junctions of ``chain`` sit at body displacement x, and how they move with it.
-
-    For two springs: z_1, r_1 = dz_1/dx and dr_1/dx of the paper's junction.
-    """
-    force, z = chain.split(x)
-    r = chain.junction_sensitivities(z)
-    parts = list(zip(chain.stiffnesses, chain.springs, z, r))
-    g = [1.0 / (c * s.slope(zi)) for c, s, zi, _ in parts]
-    dg = [-s.curvature(zi) * ri / (c * s.slope(zi) ** 2) for c, s, zi, ri in parts]
-    positions, sensitivities, curvatures = [], [], []
-    for k in range(1, len(z)):
-        wall_side, body_side = _total(g[:k]), _total(g[k:])
-        wall_rate, body_rate = _total(dg[:k]), _total(dg[k:])
-        positions.append(_total(z[:k]))
-        sensitivities.append(wall_side / (wall_side + body_side))
-        curvatures.append((wall_rate * body_side - wall_side * body_rate) / (wall_side + body_side) ** 2)
-    return JunctionBalance(force, tuple(z), tuple(positions), tuple(sensitivities), tuple(curvatures))
-
-
-def junction_stiffnesses(chain: SeriesChain, elongations) -> tuple:
-    """kappa_i = c_i f_i'(z_i): spring i's stiffness at its elongation (units of k_e)."""
-    return tuple(c * s.slope(z) for c, s, z in zip(chain.stiffnesses, chain.springs, elongations))
-
-
-def junction_frequency(chain: SeriesChain, elongations, *, mu: float) -> float:
-    """omega_j / omega of the fastest junction mode, junctions of mass mu (body masses) held at
-    these elongations, the body fixed: sqrt(largest eigenvalue of K / mu).
-
-    K is the junctions' stiffness matrix, tridiagonal: K_kk = kappa_k + kappa_(k+1), K_k,k+1 =
-    -kappa_(k+1) (`junction_stiffnesses`). One junction (N = 2): omega_j^2 = (kappa_1 + kappa_2)/mu,
-    the entry itself.
-    """
-    kappa = junction_stiffnesses(chain, elongations)
-    if len(kappa) < 2:
-        raise ValueError(f"a chain of {len(kappa)} spring has no junction")
-    if len(kappa) == 2:
-        largest = kappa[0] + kappa[1]
-    else:
-        from scipy.linalg import eigvalsh_tridiagonal
-
-        diagonal = np.add(kappa[:-1], kappa[1:])
-        largest = float(eigvalsh_tridiagonal(diagonal, -np.asarray(kappa[1:-1]))[-1])
-    return math.sqrt(largest / mu)
 
 
 def _solve_tridiagonal(diagonal: list, off: list, rhs: list) -> list:

@@ -94,7 +94,7 @@ class AmplitudePhase:
     def __post_init__(self) -> None:
         require_finite_fields(self, ("b0", "psi0"))
         if self.b0 <= 0.0:
-            raise ParameterError(f"b0 must be > 0 (b0 = 0 is no motion), got {self.b0!r}")
+            raise ParameterError(f"b0 must be > 0 (b0 = 0 is no motion), got {self.b0!r}", field="b0")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,7 +107,7 @@ class PositionVelocity:
     def __post_init__(self) -> None:
         require_finite_fields(self, ("z0", "v0"))
         if self.z0 == 0.0 and self.v0 == 0.0:
-            raise ParameterError("z0 and v0 must not both be 0 (that is no motion), got z0 = v0 = 0")
+            raise ParameterError("z0 and v0 must not both be 0 (that is no motion), got z0 = v0 = 0", field="z0")
 
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from scipy import optimize
 
 from harness.core.springs import SeriesChain, TurningPoint
-from harness.systems.oscillator.equations import junction_balance, junction_frequency
+from harness.core.springs import junction_balance, junction_frequency
 from harness.systems.pendulum.params import PendulumParams, PendulumState
 
 

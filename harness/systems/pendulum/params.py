@@ -61,7 +61,8 @@ class PendulumParams(TwoCubicSprings):
         if not 0.0 < w < bound:
             raise ParameterError(
                 f"w must be in (0, {bound:.6g}) (the natural length 1 - z1r - z2r must be > 0 at "
-                f"lam = {self.lam:g}, alpha1 = {self.alpha1:g}, alpha2 = {self.alpha2:g}), got {self.w!r}"
+                f"lam = {self.lam:g}, alpha1 = {self.alpha1:g}, alpha2 = {self.alpha2:g}), got {self.w!r}",
+                field="w",
             )
         object.__setattr__(self, "w", w)
 
@@ -180,9 +181,9 @@ class PendulumAmplitudes:
     def __post_init__(self) -> None:
         require_finite_fields(self, ("a10", "a20", "psi10", "psi20"))
         if self.a10 < 0.0 or self.a20 < 0.0:
-            raise ParameterError(f"a10 and a20 must be >= 0, got a10 = {self.a10!r}, a20 = {self.a20!r}")
+            raise ParameterError(f"a10 and a20 must be >= 0, got a10 = {self.a10!r}, a20 = {self.a20!r}", field="a10" if self.a10 < 0.0 else "a20")
         if self.a10 == 0.0 and self.a20 == 0.0:
-            raise ParameterError("a10 and a20 must not both be 0 (that is no motion), got a10 = a20 = 0")
+            raise ParameterError("a10 and a20 must not both be 0 (that is no motion), got a10 = a20 = 0", field="a10")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,9 +198,9 @@ class PendulumState:
     def __post_init__(self) -> None:
         require_finite_fields(self, ("z0", "v0", "phi0", "omega0"))
         if self.z0 == self.v0 == self.phi0 == self.omega0 == 0.0:
-            raise ParameterError("z0, v0, phi0, omega0 must not all be 0 (that is rest), got all 0")
+            raise ParameterError("z0, v0, phi0, omega0 must not all be 0 (that is rest), got all 0", field="z0")
         if not abs(self.phi0) < math.pi:
-            raise ParameterError(f"phi0 must be in (-pi, pi), got {self.phi0!r}")
+            raise ParameterError(f"phi0 must be in (-pi, pi), got {self.phi0!r}", field="phi0")
 
 
 
