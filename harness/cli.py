@@ -296,7 +296,7 @@ def _parser() -> argparse.ArgumentParser:
     baseline = commands.add_parser("baseline", help="write one golden file per scenario")
     baseline.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
     baseline.add_argument("--out", type=_folder, required=True, help="folder of the golden files")
-    baseline.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core)")
+    baseline.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core; more than the cores are capped at them)")
     baseline.add_argument("--allow-user-laws", action="store_true", help="let scenario files' user laws be imported (they run code)")
 
     check = commands.add_parser("check", help="re-run scenarios and compare them with their golden files")
@@ -304,7 +304,7 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--baselines", type=Path, required=True, help="folder of the golden files")
     _add_set(check, "override a parameter of every scenario that knows it, as a model change would")
     check.add_argument("--out", type=_folder, default=Path("harness-out"), help="where a failure's .check.rrd goes")
-    check.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core)")
+    check.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core; more than the cores are capped at them)")
     check.add_argument("--allow-user-laws", action="store_true", help="let scenario files' user laws be imported (they run code)")
     check.add_argument("--json", action="store_true", help="the report as JSON")
 
@@ -502,7 +502,7 @@ def _check_scenario_targets(targets: list[str]) -> None:
 
 def _run_scenarios(args: argparse.Namespace) -> int:
     from harness.runs.api import case_hash
-    from harness.runs.scenario import resolve_scenarios
+    from harness.runs.scenario import require_distinct_names, resolve_scenarios
 
     _check_scenario_targets(args.scenarios)
     scenarios = resolve_scenarios(args.scenarios, allow_user_laws=args.allow_user_laws)
@@ -510,10 +510,7 @@ def _run_scenarios(args: argparse.Namespace) -> int:
     from harness.outputs.export import ExportFormat
 
     exports = [ExportFormat(value) for value in dict.fromkeys(args.export)]
-    names = [scenario.name for scenario in scenarios]
-    repeated = sorted({name for name in names if names.count(name) > 1})
-    if repeated:
-        raise OptionError(f"scenarios must have different names (their outputs), got {repeated[0]!r} more than once")
+    require_distinct_names(scenarios)
     prepared_runs = []
     for scenario, extra in zip(scenarios, _scenario_overrides(scenarios, args.assignments)):
         # every scenario is validated before any is computed
@@ -543,7 +540,8 @@ def _baseline(args: argparse.Namespace) -> int:
     """Each scenario's golden file; a scenario that fails to run is named and the others are
     still written (exit 3, the worst outcome)."""
     from harness.regression.baseline import baseline_of, baseline_path, inconsistency, write_baseline
-    from harness.regression.check import failure_line, require_distinct_names, require_workers, run_all
+    from harness.regression.check import failure_line, require_workers, run_all
+    from harness.runs.scenario import require_distinct_names
     from harness.runs.scenario import resolve_scenarios
 
     workers = require_workers(args.workers)
@@ -586,11 +584,10 @@ def _check(args: argparse.Namespace) -> int:
         load_baselines,
         record_regression,
         report_lines,
-        require_distinct_names,
         require_workers,
         to_json,
     )
-    from harness.runs.scenario import resolve_scenarios
+    from harness.runs.scenario import require_distinct_names, resolve_scenarios
 
     workers = require_workers(args.workers)
     scenarios = resolve_scenarios(args.scenarios, allow_user_laws=args.allow_user_laws)

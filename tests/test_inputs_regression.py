@@ -175,7 +175,7 @@ def test_two_scenarios_of_one_name_are_refused_before_anything_runs(command, tmp
     where = ["--out", str(tmp_path / "golden")] if command == "baseline" else ["--baselines", str(tmp_path), "--out", str(tmp_path / "out")]
     assert main([command, str(tmp_path / "a" / "case.toml"), str(tmp_path / "b" / "case.toml"), *where]) == 2
     line = _one_line(capsys.readouterr().err)
-    assert "scenarios must have different names" in line and "'case'" in line
+    assert "scenarios must have different names" in line and "'case'" in line and "--name" not in line
     assert not (tmp_path / "golden").exists() and not (tmp_path / "out").exists()
 
 
@@ -218,17 +218,19 @@ def test_across_scenarios_the_worst_outcome_wins_and_every_report_is_printed(gol
 def test_a_regression_in_metrics_alone_writes_a_recording_and_says_where(golden, tmp_path, capsys):
     scenario, folder = golden
     baseline = read_baseline(folder / "case.npz")
-    period = baseline.metrics["reference/period"]
-    edited = dataclasses.replace(baseline, metrics={**baseline.metrics, "reference/period": period * 1.01})
+    amplitude = baseline.metrics["reference/amplitude"]
+    assert math.isfinite(amplitude)
+    # 1 % is 10^4 times the value tolerance rel = 1e-6 (the default [tolerances]).
+    edited = dataclasses.replace(baseline, metrics={**baseline.metrics, "reference/amplitude": amplitude * 1.01})
     (tmp_path / "golden").mkdir()
     write_baseline(tmp_path / "golden" / "case.npz", edited)  # a consistent file, with its manifest
     assert main(["check", str(scenario), "--baselines", str(tmp_path / "golden"), "--out", str(tmp_path / "out")]) == 1
     out = capsys.readouterr().out
     path = tmp_path / "out" / "case.check.rrd"
-    assert "metric reference/period" in out and "signal " not in out  # no signal left its tube
+    assert "metric reference/amplitude" in out and "signal " not in out  # no signal left its tube
     assert f"recording: {path}" in out
     drawn = recording_module.read_recording(path)
-    assert "metric reference/period" in drawn.markdown
+    assert "metric reference/amplitude" in drawn.markdown
     assert any(entity.endswith("/baseline") for entity in drawn.series)  # every signal, in its tube
 
 

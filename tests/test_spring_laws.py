@@ -400,3 +400,14 @@ def test_a_slope_wrong_only_far_out_is_refused_where_the_motion_goes():
     law.check_slope([0.3, -0.7])
     with pytest.raises(ParameterError, match=r"at z = 1\.5 the slope function .*_right_near_zero gives 5\.375, a central difference .* 4\.375"):
         law.check_slope([0.3, 1.5])
+
+
+def test_a_run_whose_motion_reaches_a_wrong_slope_is_refused_before_computing(tmp_path, capsys):
+    # One spring, so its elongation is x: the motion from z0 = 1.5 at rest spans [-1.5, 1.5],
+    # beyond the construction checks (|z| < 1); the run checks its own range first.
+    law = "user:k=1,force=test_spring_laws:_cubic_half,slope=test_spring_laws:_right_near_zero"
+    arguments = ["run", "oscillator", "--spring", law, "--periods", "2", "--out", str(tmp_path / "out")]
+    assert main([*arguments, "--set", "z0=1.5", "--set", "v0=0"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "_right_near_zero" in line and "derivative of its force" in line and len(line.splitlines()) == 1, line
+    assert not (tmp_path / "out").exists()

@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 from harness.core.errors import OptionError
-from harness.core.toml import shipped_scenarios
 from harness.regression.baseline import (
     Baseline,
     BaselineError,
@@ -45,7 +44,7 @@ from harness.regression.baseline import (
 )
 from harness.regression.tube import TubeResult, check_signal, tube
 from harness.runs.base import Prepared, Run
-from harness.runs.scenario import Scenario, Tolerances
+from harness.runs.scenario import Scenario, Tolerances, given_as
 
 #: Metric names (the middle part of ``source/name[/signal]``) held to the error-metric rule.
 ERROR_METRICS = ("errors", "first_period_errors", "energy_drift")
@@ -118,26 +117,6 @@ def require_workers(workers: object) -> int:
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise OptionError(f"workers must be a whole number >= 1, got {workers!r}", field="workers")
     return min(workers, cores)
-
-
-def require_distinct_names(scenarios: Sequence[Scenario]) -> None:
-    """Refuse two scenarios of one name: they would share a baseline file and a recording."""
-    seen: dict[str, str] = {}
-    for scenario in scenarios:
-        if scenario.name in seen:
-            raise OptionError(
-                f"scenarios must have different names (their baseline files), got {scenario.name!r} from both "
-                f"{seen[scenario.name]} and {scenario.source}",
-                field="name",
-            )
-        seen[scenario.name] = scenario.source
-
-
-def given_as(scenario: Scenario) -> str:
-    """How a user names ``scenario``: a shipped preset by its name, never by its path inside
-    the package; a file by its path."""
-    shipped = {path.resolve(): name for name, path in shipped_scenarios().items()}
-    return shipped.get(Path(scenario.source).resolve(), scenario.source)
 
 
 def remake_command(scenario: Scenario, directory: Path) -> str:

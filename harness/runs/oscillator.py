@@ -14,6 +14,7 @@ from harness.compare.flags import Flag, FlagKind, divergence_flags, negative_len
 from harness.compare.metrics import max_abs_difference
 from harness.core.case import ScaledCase
 from harness.core.errors import OptionError, ParameterError
+from harness.core.laws import FunctionSpring
 from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.trajectory import Solution
 from harness.runs.base import Run, RunOptions
@@ -155,6 +156,7 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
         state = initial
         inversion = msm.invert_initial_state(params, state)
     turning = exact.turning_point(chain, x0=state.z0, v0=state.v0)
+    _check_user_slopes(chain, turning)
     timestep = choose_timestep(chain, turning, options.mujoco)
     return PreparedOscillator(
         scaled=scaled,
@@ -166,6 +168,21 @@ def prepare(scaled: ScaledCase, options: OscillatorOptions) -> PreparedOscillato
         exact_period=exact.period(chain, turning),
         timestep=timestep,
     )
+
+
+#: Where along each spring's elongation range a user law's slope is checked against its force
+#: (`harness.core.laws.FunctionSpring.check_slope`), as fractions from the least to the greatest
+#: elongation of the motion: its ends and points between, beyond the fixed points checked when
+#: the law is made.
+SLOPE_CHECK_POINTS = (0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
+
+
+def _check_user_slopes(chain: SeriesChain, turning: TurningPoint) -> None:
+    """Refuse a user law whose slope is not its force's derivative where this motion takes it."""
+    least = turning.lower.elongations if turning.lower is not None else [-z for z in turning.elongations]
+    for law, low, high in zip(chain.springs, least, turning.elongations):
+        if isinstance(law, FunctionSpring):
+            law.check_slope([low + fraction * (high - low) for fraction in SLOPE_CHECK_POINTS])
 
 
 def derived_source(prepared: PreparedOscillator) -> tuple[LindstedtSolution | None, str | None]:

@@ -502,6 +502,25 @@ def resolve_scenarios(targets: Iterable[str], *, allow_user_laws: bool = False) 
     return scenarios
 
 
+def require_distinct_names(scenarios: Sequence[Scenario]) -> None:
+    """Refuse two scenarios of one name: they would share a baseline file and a recording."""
+    seen: dict[str, str] = {}
+    for scenario in scenarios:
+        if scenario.name in seen:
+            raise ScenarioError(
+                f"scenarios must have different names (their outputs and baseline files), got {scenario.name!r} from both "
+                f"{seen[scenario.name]} and {given_as(scenario)}"
+            )  # no field: the fault is in two files at once, not in one option
+        seen[scenario.name] = given_as(scenario)
+
+
+def given_as(scenario: Scenario) -> str:
+    """How a user names ``scenario``: a shipped preset by its name, never by its path inside
+    the package; a file by its path."""
+    shipped = {path.resolve(): name for name, path in shipped_scenarios().items()}
+    return shipped.get(Path(scenario.source).resolve(), scenario.source)
+
+
 def prepare_scenario(target: str, *, allow_user_laws: bool = False, **options: object) -> Prepared:
     """The one scenario ``target`` (a preset name or a .toml file) prepared as ``harness run``
     prepares it, its ``[run]`` options replaced by ``options`` (run keywords of
