@@ -180,7 +180,10 @@ def test_the_quick_section_draws_and_records_the_study(quick_report):
         image = matplotlib.image.imread(quick_report.out / figure.file)
         # Not blank: a drawn plot has many distinct colours and varies over the image.
         assert image.shape[0] > 100 and np.std(image[..., :3]) > 0.05, figure.file
-        assert len(np.unique(image[..., :3].reshape(-1, 3), axis=0)) > 50, figure.file
+        # Distinct colours as packed 24-bit integers (a PNG's levels are k / 255): the count of
+        # np.unique over pixel rows, about 40 times faster.
+        rgb = np.rint(image[..., :3].reshape(-1, 3) * 255).astype(np.uint32)
+        assert len(np.unique(rgb[:, 0] << 16 | rgb[:, 1] << 8 | rgb[:, 2])) > 50, figure.file
     json.dumps(section.numbers)
     assert {g.name.split(",")[-1].strip() for g in section.goals} == set(study.OSCILLATOR_PRESETS)
     (missed,) = [g for g in section.goals if not g.met]

@@ -140,9 +140,10 @@ def snapshot_name(recording: str) -> str:
 def _take_snapshots(staging: Path, recordings: Sequence[str], log: TextIO) -> tuple[tuple[str, ...], str]:
     """A viewer snapshot of each recording, or none and why (no Chromium, no Playwright).
 
-    One browser takes every shot, each in a page of its own (`snapshot_session`): a browser start
-    per shot cost 3-4 s of each shot's 20-35 s (measured: ``/tmp/h8/phases.py``, see the closing
-    note of issue 16).
+    One browser takes every shot, each in a page of its own (`snapshot_session`). That saves the
+    browser's start per shot, and no more: measured on fig2b at a load average of 8 on 2 cores,
+    Playwright and Chromium started in 4.3 s, a page loaded the viewer in 8-10 s (no faster in a
+    browser that had loaded it before), and drawing until two frames agreed took 52 s.
     """
     from harness.outputs.snapshot import BrowserUnavailable, snapshot, snapshot_session
 
