@@ -23,7 +23,7 @@ from harness.solvers.mujoco.options import MujocoOptions, Stiffness
 from harness.solvers.reference.oscillator import solve_reference
 from harness.systems.oscillator import exact
 from harness.systems.oscillator.params import PRESETS
-from harness.systems.registry import OSCILLATOR
+from harness.systems.oscillator.system import OSCILLATOR
 
 ROUNDS = 5
 
@@ -209,7 +209,7 @@ def check_speedup(rounds: int = 3) -> float:
     from harness.regression.baseline import baseline_of, baseline_path, write_baseline
     from harness.regression.check import check_scenarios, load_baselines, run_all
     from harness.runs.scenario import load_scenario
-    from harness.systems.registry import OSCILLATOR
+    from harness.systems.oscillator.system import OSCILLATOR
 
     with tempfile.TemporaryDirectory() as directory:
         folder = Path(directory)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -10,16 +11,18 @@ import re
 import signal
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from harness.core.errors import HarnessInputError, OptionError
+from harness.core.plugins import Registry
 from harness.core.version import __version__
 from harness.solvers.msm.oscillator import MsmOrder
 from harness.solvers.msm.pendulum import Variant
 from harness.solvers.mujoco.options import Integrator, MujocoOptions
-from harness.systems.registry import OSCILLATOR, PENDULUM
+from harness.systems.oscillator.system import OSCILLATOR
+from harness.systems.pendulum.system import PENDULUM
 
 if TYPE_CHECKING:
     from harness.outputs.summaries.common import Summary
@@ -163,23 +166,51 @@ def _pendulum_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-#: Each system's own ``harness run`` options: (help, add the arguments, their names).
-SYSTEM_ARGUMENTS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], tuple[str, ...]]] = {
-    OSCILLATOR.name: ("1-DoF oscillator, paper Section 2", _oscillator_arguments, ("msm_order",)),
-    PENDULUM.name: (
-        "spring pendulum, paper Section 3; --periods counts swing periods 2 pi/w",
-        _pendulum_arguments,
-        ("variant",),
-    ),
-}
+@dataclasses.dataclass(frozen=True)
+class SystemArguments:
+    """One system's own ``harness run SYSTEM`` options: its registration in the CLI layer (an
+    entry point of group ``harness.arguments``, or a ``HARNESS_PLUGINS`` object's ``arguments``).
+
+    Attributes
+    ----------
+    name : str
+        The system's name: the subcommand.
+    help : str
+        One line for ``harness run --help`` (the part before a ``;`` also under ``harness --help``).
+    add_arguments : callable
+        Adds the system's options to its subparser: ``--preset``, ``--set`` and its choices.
+    choices : tuple of str
+        The destinations of its choices (`harness.runs.registry.Runner.choices`).
+    """
+
+    name: str
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    choices: tuple[str, ...] = ()
+
+
+OSCILLATOR_ARGUMENTS = SystemArguments(OSCILLATOR.name, "1-DoF oscillator, paper Section 2", _oscillator_arguments, ("msm_order",))
+PENDULUM_ARGUMENTS = SystemArguments(
+    PENDULUM.name,
+    "spring pendulum, paper Section 3; --periods counts swing periods 2 pi/w",
+    _pendulum_arguments,
+    ("variant",),
+)
+#: Each system's own ``harness run`` options, by the system's name (`harness.core.plugins`).
+SYSTEM_ARGUMENTS: Mapping[str, SystemArguments] = Registry(
+    "harness.arguments", "arguments", SystemArguments, lambda arguments: arguments.name
+)
 
 
 def _epilog() -> str:
     """The systems of ``harness run`` and their presets, under the top-level help."""
+    from harness.systems.registry import SYSTEMS
+
     lines = []
-    for system in (OSCILLATOR, PENDULUM):
+    for name, arguments in SYSTEM_ARGUMENTS.items():
+        system = SYSTEMS[name]
         presets = sorted(system.schema.presets)
-        what = SYSTEM_ARGUMENTS[system.name][0].split(";")[0]
+        what = arguments.help.split(";")[0]
         lines.append(f"  {system.name:12s} {what} (preset{'s' if len(presets) > 1 else ''} {', '.join(presets)})")
     return (
         "systems of `harness run`:\n" + "\n".join(lines) + "\n\n"
@@ -242,9 +273,9 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     systems = run.add_subparsers(dest="system", required=True, parser_class=_Parser)
-    for name, (help_, add_arguments, _) in SYSTEM_ARGUMENTS.items():
-        parser_ = systems.add_parser(name, help=help_, description=help_)
-        add_arguments(parser_)
+    for name, arguments in SYSTEM_ARGUMENTS.items():
+        parser_ = systems.add_parser(name, help=arguments.help, description=arguments.help)
+        arguments.add_arguments(parser_)
         parser_.add_argument("--mu", type=_number, default=1e-4, help="junction mass / body mass (default 1e-4)")
         parser_.add_argument("--periods", type=_number, default=10.0, help="run length in periods (default 10)")
         parser_.add_argument(
@@ -440,7 +471,9 @@ class _ScenarioParser(_Parser):
         if unknown:
             flags = [word for word in unknown if word.startswith("-")]
             given = flags[0] if flags else unknown[0]
-            systems = {preset: system.name for system in (OSCILLATOR, PENDULUM) for preset in system.schema.presets}
+            from harness.systems.registry import SYSTEMS
+
+            systems = {preset: system.name for system in SYSTEMS.values() for preset in system.schema.presets}
             first = parsed.scenarios[0]
             command = f"harness run {systems.get(first, 'SYSTEM')} --preset {first if first in systems else 'PRESET'}"
             self.error(
@@ -652,7 +685,7 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.name is not None and not OUTPUT_NAME.match(args.name):
         raise OptionError(f"--name must be a plain file name (letters, digits, _ . + -), got {args.name!r}")
-    choices = {name: getattr(args, name) for name in SYSTEM_ARGUMENTS[args.system][2]}
+    choices = {name: getattr(args, name) for name in SYSTEM_ARGUMENTS[args.system].choices}
     target = args.preset or args.system
     if any(spring.partition(":")[0].strip() == "user" for spring in getattr(args, "springs", ())):
         _import_from_current_folder()

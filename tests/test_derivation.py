@@ -30,7 +30,7 @@ from harness.systems.derivation import PAPER_AMPLITUDE, Amplitude, Measure, deri
 from harness.systems.oscillator import exact
 from harness.systems.oscillator.asymptotics import coefficient_formula, restoring_law_coefficients
 from harness.systems.oscillator.params import PRESETS, AmplitudePhase, PositionVelocity
-from harness.systems.registry import OSCILLATOR
+from harness.systems.oscillator.system import OSCILLATOR
 from test_msm import EQ31, EQ32, EQ33, GAMMA, Z1, Z2, _vanishes, a1, a2, b0, lam, psi0, tau
 
 Z, A = dv.Z, dv.A

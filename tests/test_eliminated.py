@@ -24,7 +24,7 @@ from harness.solvers.reference.oscillator import solve_reference
 from harness.studies.advise import motion_of
 from harness.studies.tiny_mass_variants import eliminated_source
 from harness.systems.oscillator.params import OscillatorParams
-from harness.systems.registry import OSCILLATOR
+from harness.systems.oscillator.system import OSCILLATOR
 
 EPS = np.finfo(float).eps
 

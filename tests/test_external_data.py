@@ -435,7 +435,7 @@ def test_a_chains_signals_are_valid_columns_for_that_chain(tmp_path):
     # An export of a chain of five springs (z1 ... z5, x) reads back for that chain, and a
     # column of a longer chain is refused naming the chain's own signals.
     from harness.runs.data import load_data
-    from harness.systems.registry import OSCILLATOR
+    from harness.systems.oscillator.system import OSCILLATOR
 
     prepared = api.prepare("five_cubic", periods=1)
     assert prepared.signals == ("z1", "z2", "z3", "z4", "z5", "x")

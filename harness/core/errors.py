@@ -55,3 +55,7 @@ class ScenarioError(HarnessInputError):
 class DataError(HarnessInputError):
     """A trajectory file given as a source (``--compare-with``) is unreadable or malformed: the
     message names the file, and the row and column where that applies."""
+
+
+class PluginError(HarnessInputError):
+    """A plugin named in ``HARNESS_PLUGINS`` cannot be imported, or registers a system twice."""

@@ -1,6 +1,8 @@
-"""What each system's outputs are: its summary and its 3D scene, keyed by the system's name.
+"""What each system's outputs are: its summary and its 3D scene, keyed by the system's name,
+from its registration in the outputs layer (an entry point of group ``harness.outputs``, or a
+``HARNESS_PLUGINS`` object's ``outputs``: `harness.core.plugins`).
 
-The summary and scene modules are imported when used: rerun costs about half a second.
+A registration imports its scene module when it draws: rerun costs about half a second.
 """
 
 from __future__ import annotations
@@ -10,12 +12,13 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from harness.core.plugins import Registry
 from harness.outputs.summaries.common import Summary
 from harness.runs.base import Run
 
 if TYPE_CHECKING:
     from harness.outputs.export import ExportFormat
-    from harness.outputs.scenes import OscillatorScene, PendulumScene, Scene
+    from harness.outputs.scenes import Scene
 
 
 @dataclasses.dataclass(frozen=True)
@@ -24,45 +27,20 @@ class SystemOutputs:
 
     Attributes
     ----------
+    name : str
+        The system's name.
     summarize : callable
         (run, recording path or None) -> `Summary`.
     scene : callable
         Run -> the scene dataclass of `harness.outputs.scenes`.
     """
 
+    name: str
     summarize: Callable[[Run, str | None], Summary]
     scene: Callable[[Run], Scene]
 
 
-def _oscillator_summary(run: Run, recording: str | None) -> Summary:
-    from harness.outputs.summaries.oscillator import oscillator_summary
-
-    return oscillator_summary(run, recording=recording)
-
-
-def _oscillator_scene(run: Run) -> OscillatorScene:
-    from harness.outputs.scenes import OscillatorScene
-
-    return OscillatorScene(rest_lengths=run.prepared.scaled.case.params.rest_lengths)
-
-
-def _pendulum_summary(run: Run, recording: str | None) -> Summary:
-    from harness.outputs.summaries.pendulum import pendulum_summary
-
-    return pendulum_summary(run, recording=recording)
-
-
-def _pendulum_scene(run: Run) -> PendulumScene:
-    from harness.outputs.scenes import PendulumScene
-
-    params = run.prepared.scaled.case.params
-    return PendulumScene(rest_lengths=params.rest_lengths, static_elongations=params.static_elongations)
-
-
-OUTPUTS: Mapping[str, SystemOutputs] = {
-    "oscillator": SystemOutputs(summarize=_oscillator_summary, scene=_oscillator_scene),
-    "pendulum": SystemOutputs(summarize=_pendulum_summary, scene=_pendulum_scene),
-}
+OUTPUTS: Mapping[str, SystemOutputs] = Registry("harness.outputs", "outputs", SystemOutputs, lambda outputs: outputs.name)
 
 
 def summarize(run: Run, *, recording: str | None = None) -> Summary:

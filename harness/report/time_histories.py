@@ -15,6 +15,7 @@ from harness.outputs.registry import write_outputs
 from harness.outputs.summaries.common import markdown
 from harness.report.figures import new_figure, save_figure
 from harness.report.section import Context, Figure, Section
+from harness.report.systems import REPORTS
 from harness.runs.api import case_hash, execute
 from harness.runs.base import Run
 from harness.runs.scenario import prepare_scenario
@@ -22,8 +23,6 @@ from harness.studies.sweep import sweep
 
 #: The paper's time-history figures, by the names of their shipped scenario files.
 CASES = ("fig2a", "fig2b", "fig6")
-#: What each system's figure draws: the body's displacement; the pendulum's stretch and angle.
-PLOTTED = {"oscillator": ("x",), "pendulum": ("z1", "phi")}
 COLOURS = {"reference": "black", "msm": "tab:orange", "derived": "tab:green", "mujoco": "tab:blue"}
 
 
@@ -35,7 +34,7 @@ def run_case(name: str) -> Run:
 def _draw(run: Run, context: Context, name: str) -> Figure:
     signals = run.signals
     display = run.display(signals)
-    plotted = PLOTTED[run.system]
+    plotted = REPORTS[run.system].plotted
     figure, axes = new_figure(2, len(plotted), width=6.0, height=3.0)
     for row, signal in enumerate(plotted):
         values, errors = axes[row]

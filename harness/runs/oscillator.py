@@ -18,6 +18,7 @@ from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.trajectory import Solution
 from harness.runs.base import Run, RunOptions
 from harness.runs.data import ExternalData
+from harness.runs.registry import Runner
 from harness.solvers.msm import oscillator as msm
 from harness.solvers.mujoco.options import Timestep, choose_timestep
 from harness.solvers.reference.oscillator import ReferenceSolution, solve_reference
@@ -26,7 +27,7 @@ from harness.solvers.lindstedt import LindstedtSolution
 from harness.systems.derivation import derive
 from harness.systems.oscillator.chain import ChainParams
 from harness.systems.oscillator.params import AmplitudePhase, OscillatorParams, PositionVelocity
-from harness.systems.registry import OSCILLATOR
+from harness.systems.oscillator.system import OSCILLATOR
 
 def signals_of(chain: SeriesChain) -> tuple[str, ...]:
     """The compared signals of a chain: each spring's elongation z1 ... zN, and x
@@ -281,3 +282,16 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         details=details,
         wall_seconds=time.perf_counter() - started,
     )
+
+
+#: The oscillator's registration in the runs layer (an entry point of group ``harness.runners``).
+RUNNER = Runner(
+    system=OSCILLATOR,
+    choices={"msm_order": msm.MsmOrder.SECOND},
+    make_options=lambda periods, mujoco, *, msm, msm_order: OscillatorOptions(
+        periods=periods, msm_order=msm_order, mujoco=mujoco, msm=msm
+    ),
+    prepare=prepare,
+    execute=execute,
+    prepared_type=PreparedOscillator,
+)

@@ -30,6 +30,7 @@ from harness.core.springs import TurningPoint
 from harness.core.trajectory import Solution, Trajectory
 from harness.runs.base import Run, RunOptions
 from harness.runs.data import ExternalData
+from harness.runs.registry import Runner
 from harness.solvers.msm.pendulum import (
     PendulumInversion,
     PendulumMsmSolution,
@@ -42,7 +43,7 @@ from harness.solvers.mujoco.options import Timestep, choose_timestep
 from harness.solvers.reference.pendulum import solve_pendulum_reference
 from harness.systems.pendulum.equations import linear_periods, turning_point
 from harness.systems.pendulum.params import PendulumAmplitudes, PendulumParams, PendulumState
-from harness.systems.registry import PENDULUM
+from harness.systems.pendulum.system import PENDULUM
 
 SIGNALS = PENDULUM.signals
 
@@ -265,3 +266,14 @@ def execute(prepared: PreparedPendulum) -> PendulumRun:
         details=details,
         wall_seconds=time.perf_counter() - started,
     )
+
+
+#: The pendulum's registration in the runs layer (an entry point of group ``harness.runners``).
+RUNNER = Runner(
+    system=PENDULUM,
+    choices={"variant": Variant.PRINTED},
+    make_options=lambda periods, mujoco, *, msm, variant: PendulumOptions(periods=periods, variant=variant, mujoco=mujoco, msm=msm),
+    prepare=prepare,
+    execute=execute,
+    prepared_type=PreparedPendulum,
+)

@@ -1,23 +1,34 @@
-"""How each system is run: one `Runner` per system, keyed by the system's name."""
+"""How each system is run: one `Runner` per system, keyed by the system's name, from its
+registration in the runs layer (an entry point of group ``harness.runners``, or a
+``HARNESS_PLUGINS`` object's ``runner``: `harness.core.plugins`)."""
 
 from __future__ import annotations
 
 import dataclasses
 import enum
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Generic, Protocol, TypeVar
 
 from harness.core.case import ScaledCase
-from harness.runs import oscillator, pendulum
-from harness.runs.base import Prepared, Run
-from harness.solvers.msm.oscillator import MsmOrder
-from harness.solvers.msm.pendulum import Variant
+from harness.core.plugins import Registry
+from harness.runs.base import Prepared, Run, RunOptions
+from harness.solvers.mujoco.options import MujocoOptions
 from harness.systems.base import System
-from harness.systems.registry import OSCILLATOR, PENDULUM
+
+OptionsT = TypeVar("OptionsT", bound=RunOptions)
+OptionsT_co = TypeVar("OptionsT_co", bound=RunOptions, covariant=True)
+PreparedT = TypeVar("PreparedT", bound=Prepared)
+
+
+class MakeOptions(Protocol[OptionsT_co]):
+    """(periods, MujocoOptions, msm=bool, **choices) -> the system's options; every choice of
+    `Runner.choices` is given, as a member of its enum."""
+
+    def __call__(self, periods: float, mujoco: MujocoOptions, *, msm: bool, **choices: enum.Enum) -> OptionsT_co: ...
 
 
 @dataclasses.dataclass(frozen=True)
-class Runner:
+class Runner(Generic[OptionsT, PreparedT]):
     """One system's run: its options, `prepare` and `execute`.
 
     Attributes
@@ -26,9 +37,8 @@ class Runner:
     choices : mapping of str to enum member
         The system's own run options beyond the shared ones (periods, MuJoCo), each an enum:
         its default member (the choice's type is the member's).
-    make_options : callable
-        (periods, MujocoOptions, msm=bool, **choices) -> the system's options dataclass; every
-        choice is given.
+    make_options : MakeOptions
+        (periods, MujocoOptions, msm=bool, **choices) -> the system's options dataclass.
     prepare : callable
         (ScaledCase, options) -> prepared run; raises `harness.core.errors.HarnessInputError`.
     execute : callable
@@ -39,34 +49,13 @@ class Runner:
 
     system: System
     choices: Mapping[str, enum.Enum]
-    make_options: Callable[..., Any]
-    prepare: Callable[[ScaledCase, Any], Prepared]
-    execute: Callable[[Any], Run]
-    prepared_type: type
+    make_options: MakeOptions[OptionsT]
+    prepare: Callable[[ScaledCase, OptionsT], PreparedT]
+    execute: Callable[[PreparedT], Run]
+    prepared_type: type[PreparedT]
 
 
-RUNNERS: Mapping[str, Runner] = {
-    OSCILLATOR.name: Runner(
-        system=OSCILLATOR,
-        choices={"msm_order": MsmOrder.SECOND},
-        make_options=lambda periods, mujoco, *, msm, msm_order: oscillator.OscillatorOptions(
-            periods=periods, msm_order=msm_order, mujoco=mujoco, msm=msm
-        ),
-        prepare=oscillator.prepare,
-        execute=oscillator.execute,
-        prepared_type=oscillator.PreparedOscillator,
-    ),
-    PENDULUM.name: Runner(
-        system=PENDULUM,
-        choices={"variant": Variant.PRINTED},
-        make_options=lambda periods, mujoco, *, msm, variant: pendulum.PendulumOptions(
-            periods=periods, variant=variant, mujoco=mujoco, msm=msm
-        ),
-        prepare=pendulum.prepare,
-        execute=pendulum.execute,
-        prepared_type=pendulum.PreparedPendulum,
-    ),
-}
+RUNNERS: Mapping[str, Runner] = Registry("harness.runners", "runner", Runner, lambda runner: runner.system.name)
 
 
 def runner_of(prepared: Prepared) -> Runner:

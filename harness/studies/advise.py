@@ -83,7 +83,8 @@ from harness.solvers.reference.pendulum import solve_pendulum_reference
 from harness.systems.oscillator import exact
 from harness.core.springs import junction_frequency
 from harness.systems.pendulum.equations import turning_point as pendulum_turning_point
-from harness.systems.registry import OSCILLATOR, PENDULUM
+from harness.systems.oscillator.system import OSCILLATOR
+from harness.systems.pendulum.system import PENDULUM
 
 #: The modelling model's relative shortfall held back at small mu (module docstring): 5x the
 #: largest measured, 1.9e-4 (fig2b, mu = 1e-4).

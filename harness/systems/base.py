@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -12,6 +12,7 @@ from harness.core.schema import CaseSchema
 from harness.core.trajectory import Trajectory
 
 
+@runtime_checkable
 class System(Protocol):
     """One system's physics, defined once.
 
@@ -44,7 +45,7 @@ class System(Protocol):
 
 @dataclasses.dataclass(frozen=True)
 class SystemDefinition:
-    """A `System` assembled from a system's modules (see `harness.systems.registry`)."""
+    """A `System` assembled from a system's modules (e.g. `harness.systems.oscillator.system`)."""
 
     name: str
     schema: CaseSchema

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
+from harness.outputs.registry import SystemOutputs
 from harness.outputs.summaries.common import (
     STANDARD_SOURCES,
     Summary,
@@ -26,6 +28,10 @@ from harness.outputs.summaries.common import (
     summary_sources,
 )
 from harness.runs.oscillator import OscillatorRun
+from harness.systems.oscillator.system import OSCILLATOR
+
+if TYPE_CHECKING:
+    from harness.outputs.scenes import OscillatorScene
 
 OSCILLATOR_UNITS = {
     "time": "tau = omega t, omega = sqrt(k_e/m), k_e = k1 k2/(k1 + k2)",
@@ -49,7 +55,7 @@ def oscillator_summary(run: OscillatorRun, *, recording: str | None) -> Summary:
     junction = len(prepared.chain.springs) > 1
     predicted_x_error = run.details.mujoco_predicted_x_error if junction else None
     data = {
-        "system": "oscillator",
+        "system": OSCILLATOR.name,
         "name": prepared.scaled.case.name,
         "params": dataclasses.asdict(params),
         "physical_si": {
@@ -170,3 +176,15 @@ def _spring_words(spring) -> str:
         for key, value in spring.values
     )
     return f"{spring.law}(stiffness {spring.k:.4g} k_e{values})"
+
+
+def _scene(run: OscillatorRun) -> OscillatorScene:
+    from harness.outputs.scenes import OscillatorScene
+
+    return OscillatorScene(rest_lengths=run.prepared.scaled.case.params.rest_lengths)
+
+
+#: The oscillator's registration in the outputs layer (an entry point of group ``harness.outputs``).
+OUTPUTS = SystemOutputs(
+    name=OSCILLATOR.name, summarize=lambda run, recording: oscillator_summary(run, recording=recording), scene=_scene
+)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from harness.outputs.registry import SystemOutputs
 from harness.outputs.summaries.common import (
     Summary,
     common_notes,
@@ -27,6 +29,10 @@ from harness.outputs.summaries.common import (
 )
 from harness.runs.pendulum import SIGNALS, PendulumRun
 from harness.systems.pendulum.params import PRESETS, PendulumAmplitudes
+from harness.systems.pendulum.system import PENDULUM
+
+if TYPE_CHECKING:
+    from harness.outputs.scenes import PendulumScene
 
 PENDULUM_UNITS = {
     "time": "tau = omega t, omega = sqrt(k_e/m), k_e = k1 k2/(k1 + k2)",
@@ -88,7 +94,7 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
         return number(np.max(np.abs(trajectory[motion]))) if motion in trajectory.signals else None
 
     data = {
-        "system": "pendulum",
+        "system": PENDULUM.name,
         "name": prepared.scaled.case.name,
         "params": dataclasses.asdict(params),
         "static_elongations": list(params.static_elongations),
@@ -213,3 +219,16 @@ def pendulum_summary(run: PendulumRun, *, recording: str | None) -> Summary:
         title=title,
     )
 
+
+
+def _scene(run: PendulumRun) -> PendulumScene:
+    from harness.outputs.scenes import PendulumScene
+
+    params = run.prepared.scaled.case.params
+    return PendulumScene(rest_lengths=params.rest_lengths, static_elongations=params.static_elongations)
+
+
+#: The pendulum's registration in the outputs layer (an entry point of group ``harness.outputs``).
+OUTPUTS = SystemOutputs(
+    name=PENDULUM.name, summarize=lambda run, recording: pendulum_summary(run, recording=recording), scene=_scene
+)
