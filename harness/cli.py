@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -11,18 +10,14 @@ import re
 import signal
 import sys
 import traceback
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from harness.core.errors import HarnessInputError, OptionError
-from harness.core.plugins import Registry
 from harness.core.version import __version__
-from harness.solvers.msm.oscillator import MsmOrder
-from harness.solvers.msm.pendulum import Variant
 from harness.solvers.mujoco.options import Integrator, MujocoOptions
-from harness.systems.oscillator.system import OSCILLATOR
-from harness.systems.pendulum.system import PENDULUM
+from harness.arguments import SYSTEM_ARGUMENTS, add_set
 
 if TYPE_CHECKING:
     from harness.outputs.summaries.common import Summary
@@ -121,85 +116,6 @@ def _folder(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError(f"must not be empty (a folder; . for the current one), got {text!r}")
     return Path(text)
-
-
-def _add_set(parser: argparse.ArgumentParser, help_: str) -> None:
-    parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE", help=help_)
-
-
-def _oscillator_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--preset", choices=sorted(OSCILLATOR.schema.presets), help="paper case (default fig2b)")
-    parser.add_argument(
-        "--spring",
-        dest="springs",
-        action="append",
-        default=[],
-        metavar="LAW:k=K,KEY=VALUE",
-        help="a spring of the chain, wall side first (repeat for each): linear:k=8, cubic:k=1,Lambda=0.8, "
-        "polynomial:k=1,a2=0.3,a3=1, expression:k=1,f=z+0.5*z**3, user:k=1,force=MOD:FN,slope=MOD:FN; "
-        "k [N/m] and L0 [m] (default 1/N); replaces the preset's springs",
-    )
-    _add_set(
-        parser,
-        "lam, alpha1, alpha2, l1_fraction, b0, psi0, z0, v0; or physical m, k1, k2, Lambda1, "
-        "Lambda2, L10, L20, Z0, V0 (SI)",
-    )
-    parser.add_argument("--msm-order", dest="msm_order", choices=[o.value for o in MsmOrder], default=MsmOrder.SECOND.value)
-
-
-def _pendulum_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--preset",
-        choices=sorted(PENDULUM.schema.presets),
-        help="paper case (default fig6, with w = 0.7: the paper does not state w)",
-    )
-    _add_set(
-        parser,
-        "lam, alpha1, alpha2, w, l1_fraction, a10, a20, psi10, psi20, z0, v0, phi0, omega0 "
-        "(unit L_s); or physical m, k1, k2, Lambda1, Lambda2, L10, L20, g (SI)",
-    )
-    parser.add_argument(
-        "--variant",
-        choices=[v.value for v in Variant],
-        default=Variant.PRINTED.value,
-        help="(41)-(43) as printed, or corrected (errata items 8-9, harness/errata.md)",
-    )
-
-
-@dataclasses.dataclass(frozen=True)
-class SystemArguments:
-    """One system's own ``harness run SYSTEM`` options: its registration in the CLI layer (an
-    entry point of group ``harness.arguments``, or a ``HARNESS_PLUGINS`` object's ``arguments``).
-
-    Attributes
-    ----------
-    name : str
-        The system's name: the subcommand.
-    help : str
-        One line for ``harness run --help`` (the part before a ``;`` also under ``harness --help``).
-    add_arguments : callable
-        Adds the system's options to its subparser: ``--preset``, ``--set`` and its choices.
-    choices : tuple of str
-        The destinations of its choices (`harness.runs.registry.Runner.choices`).
-    """
-
-    name: str
-    help: str
-    add_arguments: Callable[[argparse.ArgumentParser], None]
-    choices: tuple[str, ...] = ()
-
-
-OSCILLATOR_ARGUMENTS = SystemArguments(OSCILLATOR.name, "1-DoF oscillator, paper Section 2", _oscillator_arguments, ("msm_order",))
-PENDULUM_ARGUMENTS = SystemArguments(
-    PENDULUM.name,
-    "spring pendulum, paper Section 3; --periods counts swing periods 2 pi/w",
-    _pendulum_arguments,
-    ("variant",),
-)
-#: Each system's own ``harness run`` options, by the system's name (`harness.core.plugins`).
-SYSTEM_ARGUMENTS: Mapping[str, SystemArguments] = Registry(
-    "harness.arguments", "arguments", SystemArguments, lambda arguments: arguments.name
-)
 
 
 def _epilog() -> str:
@@ -333,7 +249,7 @@ def _parser() -> argparse.ArgumentParser:
     check = commands.add_parser("check", help="re-run scenarios and compare them with their golden files")
     check.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
     check.add_argument("--baselines", type=Path, required=True, help="folder of the golden files")
-    _add_set(check, "override a parameter of every scenario that knows it, as a model change would")
+    add_set(check, "override a parameter of every scenario that knows it, as a model change would")
     check.add_argument("--out", type=_folder, default=Path("harness-out"), help="where a failure's .check.rrd goes")
     check.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core)")
     check.add_argument("--allow-user-laws", action="store_true", help="let scenario files' user laws be imported (they run code)")
@@ -493,7 +409,7 @@ def _scenario_parser() -> argparse.ArgumentParser:
         "harness run SYSTEM [options] (harness run --help).",
     )
     parser.add_argument("scenarios", nargs="+", metavar="SCENARIO")
-    _add_set(parser, "override a parameter or the initial state of every scenario, as for harness run <system>")
+    add_set(parser, "override a parameter or the initial state of every scenario, as for harness run <system>")
     parser.add_argument("--out", type=_folder, default=Path("harness-out"), help="output directory (default ./harness-out)")
     parser.add_argument("--force", action="store_true", help="replace the output of a different case of the same name")
     parser.add_argument("--export", action="append", default=[], choices=["csv", "npz"], help="as for harness run <system>")
@@ -809,10 +725,11 @@ def _flag_of(field: str | None) -> str | None:
 
 def _input_error_line(error: HarnessInputError) -> str:
     """The error in the command line's words: the flag that set the field, where one did."""
-    from harness.core.errors import ScenarioError
+    from harness.core.errors import PluginError, ScenarioError
 
     message = str(error)
-    flag = None if isinstance(error, ScenarioError) else _flag_of(error.field)
+    # A scenario file's key, or the environment's HARNESS_PLUGINS (whose systems may not load): no flag.
+    flag = None if isinstance(error, (ScenarioError, PluginError)) else _flag_of(error.field)
     if flag is None or flag in message:
         return f"error: {message}"
     return f"error: {message} ({flag})"

@@ -10,6 +10,7 @@ lost between plotted points).
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 from harness.outputs.registry import write_outputs
 from harness.outputs.summaries.common import markdown
@@ -27,7 +28,7 @@ COLOURS = {"reference": "black", "msm": "tab:orange", "derived": "tab:green", "m
 
 
 def run_case(name: str) -> Run:
-    """The shipped scenario ``name``, run as ``harness run NAME`` runs it."""
+    """The scenario ``name`` (a shipped one's name, or a .toml file), run as ``harness run NAME`` runs it."""
     return execute(prepare_scenario(name))
 
 
@@ -67,17 +68,19 @@ class Histories:
 
 
 def histories(context: Context, cases: tuple[str, ...], label: str) -> Histories:
-    """Run the shipped scenarios ``cases`` (on the executor) and write each one's recording and figure."""
+    """Run the scenarios ``cases`` (shipped scenarios' names or .toml files, of any system, on the
+    executor) and write each one's recording and figure, named after the scenario."""
     runs = sweep(run_case, cases, executor=context.executor, label=label)
     parts, figures, recordings, numbers = [], [], [], {}
-    for name, run in zip(cases, runs):
+    names = tuple(Path(case).stem for case in cases)
+    for name, run in zip(names, runs):
         recording = f"{name}.rrd"
         summary = write_outputs(run, context.out / recording, title=name, case_hash=case_hash(run.prepared))
         figures.append(_draw(run, context, name))
         recordings.append(recording)
         numbers[name] = summary.data
         parts.append(_demoted(markdown(summary)).replace(str(context.out / recording), recording))
-    return Histories(dict(zip(cases, runs)), parts, tuple(figures), tuple(recordings), numbers)
+    return Histories(dict(zip(names, runs)), parts, tuple(figures), tuple(recordings), numbers)
 
 
 def build_time_histories(context: Context) -> Section:

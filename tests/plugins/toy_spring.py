@@ -18,7 +18,7 @@ import types
 
 import numpy as np
 
-from harness.cli import SystemArguments
+from harness.arguments import SystemArguments
 from harness.compare.comparison import compare
 from harness.compare.flags import divergence_flags
 from harness.core.case import Case, Scales, ScaledCase
