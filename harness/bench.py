@@ -76,7 +76,7 @@ def _timed(function: Callable[[], object]) -> float:
 
 def step_rates() -> dict[str, float]:
     """MuJoCo steps/s (stepping loop, Fig. 2(a), 2 periods) per source of spring force."""
-    from harness.solvers.mujoco.oscillator import simulate_oscillator
+    from harness.solvers.mujoco.oscillator import oscillator_job
 
     case = PRESETS["fig2a"]
     state = msm.initial_state(case.params, case.initial)
@@ -84,9 +84,9 @@ def step_rates() -> dict[str, float]:
 
     def rate(stiffness: Stiffness) -> Callable[[], float]:
         def run() -> float:
-            solution = simulate_oscillator(
+            solution = oscillator_job(
                 physical, x0=state.z0, v0=state.v0, t_end=12.0, options=MujocoOptions(stiffness=stiffness)
-            )
+            ).run()
             return solution.steps / solution.wall_seconds
 
         return run
@@ -101,7 +101,7 @@ def user_law_ratio() -> float:
     from harness.core.case import Scales
     from harness.core.laws import FunctionSpring
     from harness.core.springs import SeriesChain
-    from harness.solvers.mujoco.oscillator import MujocoChain, simulate_oscillator
+    from harness.solvers.mujoco.oscillator import MujocoChain, oscillator_job
 
     case = PRESETS["fig2a"]
     state = msm.initial_state(case.params, case.initial)
@@ -114,7 +114,7 @@ def user_law_ratio() -> float:
         system = MujocoChain.of_chain(chain, scales=Scales(), rest_fractions=case.params.rest_lengths)
 
         def run() -> float:
-            solution = simulate_oscillator(system, x0=state.z0, v0=state.v0, t_end=12.0, options=MujocoOptions())
+            solution = oscillator_job(system, x0=state.z0, v0=state.v0, t_end=12.0, options=MujocoOptions()).run()
             return solution.steps / solution.wall_seconds
 
         return run

@@ -19,8 +19,8 @@ from harness.cli import main
 from harness.core.case import Scales
 from harness.core.trajectory import Trajectory
 from harness.solvers.mujoco.options import MujocoOptions
-from harness.solvers.mujoco.oscillator import simulate_oscillator
-from harness.solvers.mujoco.pendulum import simulate_pendulum
+from harness.solvers.mujoco.oscillator import oscillator_job
+from harness.solvers.mujoco.pendulum import pendulum_job
 from harness.systems.pendulum.params import PendulumParams
 
 # --- the synthetic recording: three sources of the oscillator's signals ----------------------
@@ -116,8 +116,8 @@ def run_mujoco(params, initial, *, t_end: float, scales: Scales = Scales(), skip
     physical = params.to_physical(scales)
     mujoco_options = MujocoOptions(**options)
     if isinstance(params, PendulumParams):
-        return simulate_pendulum(physical, state=initial, t_end=t_end, options=mujoco_options, skip_checks=skip_checks)
-    return simulate_oscillator(physical, x0=initial, v0=0.0, t_end=t_end, options=mujoco_options, skip_checks=skip_checks)
+        return pendulum_job(physical, state=initial, t_end=t_end, options=mujoco_options, skip_checks=skip_checks).run()
+    return oscillator_job(physical, x0=initial, v0=0.0, t_end=t_end, options=mujoco_options, skip_checks=skip_checks).run()
 
 
 def max_difference(a, b, names: Sequence[str]) -> float:

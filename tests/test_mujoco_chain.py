@@ -25,7 +25,7 @@ from harness.solvers.msm import oscillator as msm
 from harness.solvers.mujoco import callback
 from harness.solvers.mujoco.engine import run_steps
 from harness.solvers.mujoco.options import Integrator, MujocoOptions, SlowStart, Stiffness, choose_timestep
-from harness.solvers.mujoco.oscillator import MujocoChain, build_model, oscillator_job, simulate_oscillator
+from harness.solvers.mujoco.oscillator import MujocoChain, build_model, oscillator_job
 from harness.solvers.reference.oscillator import solve_reference
 from harness.systems.oscillator import equations, exact
 from harness.systems.oscillator.params import PRESETS
@@ -46,9 +46,9 @@ def chain_run(chain: SeriesChain, x0: float, t_end: float, v0: float = 0.0, skip
     """A MuJoCo run of ``chain`` in the units of `SCALES`, equal rest lengths."""
     n = len(chain.springs)
     system = MujocoChain.of_chain(chain, scales=SCALES, rest_fractions=[1.0 / n] * n)
-    return simulate_oscillator(
+    return oscillator_job(
         system, x0=x0, v0=v0, t_end=t_end, options=MujocoOptions(**options), skip_checks=skip_checks
-    )
+    ).run()
 
 
 # --- N = 2: the paper's springs are the two-spring model of before, to round-off ----------------
@@ -142,7 +142,7 @@ def test_the_general_shift_of_two_springs_is_the_papers_to_round_off(preset):
 
 def test_two_springs_as_a_general_chain_match_the_paper_path_to_round_off():
     params = PRESETS["fig2b"].params
-    paper = simulate_oscillator(params.to_physical(SCALES), x0=0.55, v0=0.0, t_end=3.0, options=MujocoOptions())
+    paper = oscillator_job(params.to_physical(SCALES), x0=0.55, v0=0.0, t_end=3.0, options=MujocoOptions()).run()
     general = chain_run(params.chain, 0.55, 3.0)
     # SI numbers formed in another order (k alpha / L^2 against k Lambda): measured 7.8e-16 over
     # 3 tau (this test, printing it); 1e-13 is 130x.

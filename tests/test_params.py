@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from harness.systems.oscillator import exact
 from harness.solvers.mujoco.options import MujocoOptions
-from harness.solvers.mujoco.oscillator import simulate_oscillator
+from harness.solvers.mujoco.oscillator import oscillator_job
 from harness.systems.oscillator.params import OscillatorParams, PhysicalOscillatorParams, Scales
 from harness.solvers.reference.oscillator import solve_reference
 from harness.core.schema import build_case
@@ -40,7 +40,7 @@ def test_time_scale_is_sqrt_of_series_stiffness_over_mass():
     chain = params.chain
     period = exact.period(chain, exact.turning_point(chain, x0=x0, v0=v0))
     reference = solve_reference(chain, x0=x0, v0=v0, t_end=2 * period)
-    mujoco = simulate_oscillator(physical, x0=x0, v0=v0, t_end=2 * period, options=MujocoOptions(mu=1e-4))
+    mujoco = oscillator_job(physical, x0=x0, v0=v0, t_end=2 * period, options=MujocoOptions(mu=1e-4)).run()
     t = mujoco.samples.t
     # Junction-inertia error over 2 periods at mu = 1e-4: ~2 pi * 2 * mu <s^2>/2 * A ~ 1e-4.
     assert np.max(np.abs(mujoco.samples["x"] - reference.evaluate(t)["x"])) < 5e-4

@@ -19,10 +19,13 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 
-from harness.core.case import Case, Scales, ScaledCase
+from harness.core.case import Case, Parameters, Scales, ScaledCase
 from harness.core.chain_spec import Spring, is_paper_chain, paper_overrides
 from harness.core.errors import ParameterError
 from harness.core.validation import require_finite
+
+#: (springs, body mass) -> (dimensionless parameters, scales) of a system's general chain.
+ChainBuilder = Callable[[Sequence[Spring], float], tuple[Parameters, Scales]]
 
 @dataclasses.dataclass(frozen=True)
 class InitialGroup:
@@ -58,7 +61,7 @@ class CaseSchema:
     initial_groups: Mapping[str, InitialGroup]
     #: (springs, body mass) -> (dimensionless params, scales) of a general chain; None where the
     #: system takes only the paper's two cubic springs.
-    chain: Callable[[Sequence[Spring], float], tuple[object, Scales]] | None = None
+    chain: ChainBuilder | None = None
     #: The initial-state groups a general chain accepts (the others are the MSM's amplitudes).
     chain_initial_groups: tuple[str, ...] = ()
 
@@ -195,7 +198,7 @@ def preset_cases(
     system: str,
     params_type: type,
     initial_groups: Mapping[str, InitialGroup],
-    chain: Callable[[Sequence[Spring], float], tuple[object, Scales]] | None = None,
+    chain: ChainBuilder | None = None,
 ) -> dict[str, Case]:
     """The presets of ``system``: the shipped scenario files (`harness.core.toml.shipped_scenarios`)
     whose ``system`` it is, each read as its dimensionless ``[parameters]`` (or, for a general

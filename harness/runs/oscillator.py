@@ -225,13 +225,13 @@ def predicted_junction_inertia_error(reference: ReferenceSolution, grid: np.ndar
 
 def execute(prepared: PreparedOscillator) -> OscillatorRun:
     """Run the reference, the MSM and MuJoCo on a prepared case and compare them."""
-    from harness.solvers.mujoco.oscillator import simulate_oscillator
+    from harness.solvers.mujoco.oscillator import oscillator_job
 
     started = time.perf_counter()
     options, state = prepared.options, prepared.state
     params = prepared.scaled.case.params
     reference = solve_reference(prepared.chain, x0=state.z0, v0=state.v0, t_end=prepared.t_end)
-    mujoco_solution = simulate_oscillator(
+    mujoco_solution = oscillator_job(
         prepared.scaled.physical,
         x0=state.z0,
         v0=state.v0,
@@ -239,7 +239,7 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         options=options.mujoco,
         turning=prepared.turning,
         timestep=prepared.timestep,
-    )
+    ).run()
     sources: list[Solution] = [mujoco_solution]
     msm_solution = waveform = no_derived = None
     if isinstance(params, ChainParams) and options.msm:

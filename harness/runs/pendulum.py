@@ -202,19 +202,19 @@ def with_total(samples: Trajectory) -> Trajectory:
 
 def execute(prepared: PreparedPendulum) -> PendulumRun:
     """Run the reference, the MSM and MuJoCo on a prepared case and compare them."""
-    from harness.solvers.mujoco.pendulum import simulate_pendulum
+    from harness.solvers.mujoco.pendulum import pendulum_job
 
     started = time.perf_counter()
     params, state, t_end = prepared.params, prepared.state, prepared.t_end
     reference = solve_pendulum_reference(params, state, t_end=t_end)
-    mujoco_solution = simulate_pendulum(
+    mujoco_solution = pendulum_job(
         prepared.scaled.physical,
         state=state,
         t_end=t_end,
         options=prepared.options.mujoco,
         turning=prepared.turning,
         timestep=prepared.timestep,
-    )
+    ).run()
     sources: list[Solution] = [mujoco_solution]
     msm_solution = None
     if prepared.inversion.applicable and prepared.options.msm:

@@ -69,7 +69,7 @@ from harness.solvers.mujoco.eliminated import (
     simulate_pendulum_eliminated,
 )
 from harness.solvers.mujoco.engine import MujocoSolution
-from harness.solvers.mujoco.oscillator import simulate_oscillator
+from harness.solvers.mujoco.oscillator import oscillator_job
 from harness.solvers.mujoco.options import (
     STABILITY_LIMIT,
     Integrator,
@@ -77,7 +77,7 @@ from harness.solvers.mujoco.options import (
     fastest_frequency,
     steps_to,
 )
-from harness.solvers.mujoco.pendulum import simulate_pendulum
+from harness.solvers.mujoco.pendulum import pendulum_job
 from harness.solvers.reference.oscillator import solve_reference
 from harness.solvers.reference.pendulum import solve_pendulum_reference
 from harness.systems.oscillator import exact
@@ -309,9 +309,9 @@ def motion_of(prepared: Prepared) -> Motion:
             amplitudes={"x": turning.x},
             omega_j=lambda mu: fastest_frequency(chain, turning, mu=mu),
             junction=len(chain.springs) > 1,
-            simulate=lambda options: simulate_oscillator(
+            simulate=lambda options: oscillator_job(
                 prepared.scaled.physical, x0=state.z0, v0=state.v0, t_end=t_end, options=options, turning=turning
-            ),
+            ).run(),
             simulate_eliminated=lambda h: simulate_eliminated(
                 prepared.scaled.physical, x0=state.z0, v0=state.v0, t_end=t_end, h=h, turning=turning
             ),
@@ -340,7 +340,7 @@ def motion_of(prepared: Prepared) -> Motion:
                 params.chain, pendulum_turning_point(params, state, mu=mu).elongations, mu=mu
             ),
             junction=len(params.chain.springs) > 1,
-            simulate=lambda options: simulate_pendulum(prepared.scaled.physical, state=state, t_end=t_end, options=options),
+            simulate=lambda options: pendulum_job(prepared.scaled.physical, state=state, t_end=t_end, options=options).run(),
             simulate_eliminated=lambda h: simulate_pendulum_eliminated(
                 prepared.scaled.physical, state=state, t_end=t_end, h=h
             ),

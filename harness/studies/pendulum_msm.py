@@ -157,9 +157,9 @@ def solve_point(point: PendulumPoint) -> PointResult:
     mujoco = None
     if point.mujoco:
         from harness.solvers.mujoco.options import MujocoOptions
-        from harness.solvers.mujoco.pendulum import simulate_pendulum
+        from harness.solvers.mujoco.pendulum import pendulum_job
 
-        solution = simulate_pendulum(params.to_physical(), state=state, t_end=t_end, options=MujocoOptions())
+        solution = pendulum_job(params.to_physical(), state=state, t_end=t_end, options=MujocoOptions()).run()
         mujoco = longitudinal_and_swing_periods(solution, expected)
     return PointResult(point, formula, measured, mujoco, waveform_errors)
 

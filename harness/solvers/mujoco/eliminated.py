@@ -40,8 +40,8 @@ from harness.core.trajectory import Trajectory
 from harness.core.validation import require_finite
 from harness.solvers.mujoco import callback
 from harness.solvers.mujoco.engine import (
+    SteppedSolution,
     StepRun,
-    StepSamples,
     DIVERGENCE_FACTOR,
     configure,
     model_path,
@@ -126,41 +126,11 @@ def stiffest_frequency(chain: SeriesChain, turning: TurningPoint) -> float:
 
 
 @dataclasses.dataclass(frozen=True)
-class EliminatedSolution(StepSamples):
-    """A run of the eliminated-junction model, dimensionless; satisfies `harness.core.trajectory.Solution`.
-
-    Attributes
-    ----------
-    source : str
-        "mujoco_eliminated".
-    t_end : float
-        End of the valid interval.
-    samples : Trajectory
-        Every step: the system's signals, z1 and z2 the balance split (`SeriesChain.split`) —
-        oscillator z1, z2, x, v; pendulum z1, z2, z, phi, v, omega — and the energy.
-    rates : mapping of str to ndarray
-        d/dtau of every signal but the energy at the samples, for Hermite interpolation.
-    h : float
-        Timestep, tau units.
-    stability_limit : float
-        The integrator's largest stable step, over `stiffest_frequency`.
-    integrator : Integrator
-    steps : int
-    diverged_at : float or None
-    wall_seconds : float
-        Wall time of the stepping loop.
-    """
-
-    source: str
-    t_end: float
-    samples: Trajectory
-    rates: Mapping[str, np.ndarray]
-    h: float
-    stability_limit: float
-    integrator: Integrator
-    steps: int
-    diverged_at: float | None
-    wall_seconds: float
+class EliminatedSolution(SteppedSolution):
+    """A run of the eliminated-junction model (`SteppedSolution`, ``source``
+    "mujoco_eliminated"): its ``samples`` hold the system's signals, z1 and z2 the balance split
+    (`SeriesChain.split`) — oscillator z1, z2, x, v; pendulum z1, z2, z, phi, v, omega — and the
+    energy; its ``stability_limit`` is the integrator's over `stiffest_frequency`."""
 
     @classmethod
     def of_run(

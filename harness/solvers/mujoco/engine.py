@@ -56,10 +56,44 @@ _CHECK_EVERY = 1024
 _FAST_CYCLES = 20
 
 
-class StepSamples:
-    """The dense form of stepped samples: each signal with a rate by cubic Hermite
-    interpolation between steps, the energy linearly. For dataclasses with ``source``,
-    ``samples`` (a `Trajectory` with an "energy" signal) and ``rates``."""
+@dataclasses.dataclass(frozen=True)
+class SteppedSolution:
+    """A stepped MuJoCo run, dimensionless, satisfying `harness.core.trajectory.Solution`: the
+    fields every stepped model shares (`MujocoSolution`, the eliminated junction's
+    `harness.solvers.mujoco.eliminated.EliminatedSolution`), and their dense form: each signal
+    with a rate by cubic Hermite interpolation between steps, the energy linearly.
+
+    Attributes
+    ----------
+    source : str
+    t_end : float
+        End of the valid interval (the last finite sample if the run diverged).
+    samples : Trajectory
+        Every step: the system's signals and the energy.
+    rates : mapping of str to ndarray
+        d/dtau of every interpolated signal at the samples, for Hermite interpolation.
+    h : float
+        Timestep, tau units.
+    stability_limit : float
+        Largest stable timestep, tau units.
+    integrator : Integrator
+    steps : int
+    diverged_at : float or None
+        tau at which the run blew up, or None.
+    wall_seconds : float
+        Wall time of the stepping loop.
+    """
+
+    source: str
+    t_end: float
+    samples: Trajectory
+    rates: Mapping[str, np.ndarray]
+    h: float
+    stability_limit: float
+    integrator: Integrator
+    steps: int
+    diverged_at: float | None
+    wall_seconds: float
 
     @functools.cached_property
     def _splines(self) -> dict[str, CubicHermiteSpline]:
@@ -75,53 +109,24 @@ class StepSamples:
 
 
 @dataclasses.dataclass(frozen=True)
-class MujocoSolution(StepSamples):
-    """A MuJoCo run, dimensionless, satisfying `harness.core.trajectory.Solution`.
+class MujocoSolution(SteppedSolution):
+    """A MuJoCo run of a system's full model (`SteppedSolution`, ``source`` "mujoco"): its
+    ``samples`` hold the system's signals (oscillator z1, z2, x, v; pendulum z1, z2, z, phi, v,
+    omega) and the harness-computed energy; its ``rates`` (oscillator: z1', z2', v, x'').
 
     Attributes
     ----------
-    source : str
-        "mujoco".
-    t_end : float
-        End of the valid interval (the last finite sample if the run diverged).
-    samples : Trajectory
-        Every step: the system's signals (oscillator z1, z2, x, v; pendulum z1, z2, z, phi, v,
-        omega) and the harness-computed energy.
-    rates : mapping of str to ndarray
-        d/dtau of every interpolated signal at the samples (oscillator: z1', z2', v, x''), for
-        Hermite interpolation.
-    h : float
-        Timestep, tau units.
     omega_j_max : float
         Junction frequency at the motion's amplitude, 1/tau units.
-    stability_limit : float
-        Largest stable timestep, tau units.
-    integrator : Integrator
     mu : float
     fast_mode_amplitude : float
         max |z1 - z1_slow| over the first fast cycles (z1_slow: the first-order slow manifold
         at the sampled slow state).
-    diverged_at : float or None
-        tau at which the run blew up, or None.
-    steps : int
-    wall_seconds : float
-        Wall time of the stepping loop.
     """
 
-    source: str
-    t_end: float
-    samples: Trajectory
-    rates: Mapping[str, np.ndarray]
-    h: float
     omega_j_max: float
-    stability_limit: float
-    integrator: Integrator
     mu: float
     fast_mode_amplitude: float
-    diverged_at: float | None
-    steps: int
-    wall_seconds: float
-
 
 
 def configure(spec: mujoco.MjSpec, options: MujocoOptions, h: float, omega: float) -> None:

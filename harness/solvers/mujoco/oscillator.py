@@ -226,24 +226,6 @@ def build_model(physical: Physical, options: MujocoOptions, h: float) -> mujoco.
     return spec.compile()
 
 
-def simulate_oscillator(
-    physical: Physical,
-    *,
-    x0: float,
-    v0: float,
-    t_end: float,
-    options: MujocoOptions,
-    turning: TurningPoint | None = None,
-    timestep: Timestep | None = None,
-    skip_checks: bool = False,
-) -> MujocoSolution:
-    """Run the oscillator in MuJoCo from the body state (x0, v0) to tau = t_end: `oscillator_job`
-    (same arguments), stepped on this thread."""
-    return oscillator_job(
-        physical, x0=x0, v0=v0, t_end=t_end, options=options, turning=turning, timestep=timestep, skip_checks=skip_checks
-    ).run()
-
-
 def oscillator_job(
     physical: Physical,
     *,

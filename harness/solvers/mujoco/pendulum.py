@@ -144,30 +144,6 @@ def build_pendulum_model(physical: PhysicalPendulumParams, options: MujocoOption
     return spec.compile()
 
 
-def simulate_pendulum(
-    physical: PhysicalPendulumParams,
-    *,
-    state: PendulumState,
-    t_end: float,
-    options: MujocoOptions,
-    turning: TurningPoint | None = None,
-    timestep: Timestep | None = None,
-    skip_checks: bool = False,
-) -> MujocoSolution:
-    """Run the spring pendulum in MuJoCo from the bob's state to tau = t_end: `pendulum_job`
-    (same arguments), stepped on this thread.
-
-    Returns
-    -------
-    MujocoSolution
-        ``samples`` with z1, z2, z (= z1 + z2), phi, v (= z1' + z2'), omega (= phi') and the
-        energy of the model (`harness.systems.pendulum.equations.energy`); Hermite ``evaluate``.
-    """
-    return pendulum_job(
-        physical, state=state, t_end=t_end, options=options, turning=turning, timestep=timestep, skip_checks=skip_checks
-    ).run()
-
-
 def pendulum_job(
     physical: PhysicalPendulumParams,
     *,
@@ -199,7 +175,9 @@ def pendulum_job(
     Returns
     -------
     StepJob
-        Its ``finish`` gives the `MujocoSolution` (`simulate_pendulum`).
+        Its ``run()`` gives the `MujocoSolution`: ``samples`` with z1, z2, z (= z1 + z2), phi, v
+        (= z1' + z2'), omega (= phi') and the energy of the model
+        (`harness.systems.pendulum.equations.energy`); Hermite ``evaluate``.
 
     Raises
     ------
