@@ -17,6 +17,7 @@ from harness.report.figures import new_figure, save_figure
 from harness.report.section import Context, Figure, Goal, Section, Table
 from harness.solvers.mujoco.options import STABILITY_LIMIT
 from harness.studies import tiny_mass as study
+from harness.studies.registry import STUDIES
 from harness.studies.tiny_mass import Correction, MassSweep, StepSweep, TinyMassStudy
 from harness.systems.registry import SYSTEMS
 
@@ -158,7 +159,7 @@ def _draw_mass(mass: tuple[MassSweep, ...], context: Context) -> Figure:
     for sweep in mass:
         colour = PRESET_COLOURS.get(sweep.preset)
         mus = np.array([p.mu for p in sweep.points])
-        measured = ", ".join(study.MEASURED[sweep.system])
+        measured = ", ".join(STUDIES[sweep.system].measured)
         ax.loglog(mus, [p.error for p in sweep.points], "o", color=colour, label=f"{sweep.preset} ({measured}): MuJoCo")
         fine = np.geomspace(mus.min(), mus.max(), 50)
         ax.loglog(
@@ -239,7 +240,7 @@ def _draw_corrections(corrections: tuple[Correction, ...], context: Context) -> 
     )
     bars.legend(fontsize="small")
     recorded = next(c for c in corrections if c.preset == RECORDED)
-    signal = study.MEASURED[recorded.system][0]
+    signal = STUDIES[recorded.system].measured[0]
     display = recorded.display
     amplitude = float(np.max(np.abs(display.trajectories["reference"][signal])))
     for source in _sources(recorded):
@@ -333,7 +334,7 @@ def _correction_table(corrections: tuple[Correction, ...]) -> Table:
             else "no law"
             for s in (study.MUJOCO, *study.CORRECTED)
         ]
-        rows.append((c.preset, ", ".join(study.MEASURED[c.system]), *cells))
+        rows.append((c.preset, ", ".join(STUDIES[c.system].measured), *cells))
     return Table(header, tuple(rows))
 
 
@@ -443,9 +444,9 @@ def _body(result: TinyMassStudy, goals: tuple[Goal, ...], numbers: Mapping) -> s
         + (" Missed: " + "; ".join(f"{g.name}: {g.value:.3g}" for g in missed) + "." if missed else "")
     )
     for c in result.corrections:
-        if c.system == "pendulum":
+        if math.isnan(c.time_scale):  # a system without a first-order law (the pendulum)
             parts.append(
-                f"The pendulum ({c.preset}, no law yet): Richardson with 3 runs reaches {c.errors[study.RICHARDSON3]:.3g} "
+                f"The {c.system} ({c.preset}, no law yet): Richardson with 3 runs reaches {c.errors[study.RICHARDSON3]:.3g} "
                 f"({', '.join(f'{s} {e:.3g}' for s, e in c.signal_errors[study.RICHARDSON3].items())}), with 2 runs "
                 f"{c.errors[study.RICHARDSON2]:.3g}, from {c.errors[study.MUJOCO]:.3g} uncorrected."
             )

@@ -56,35 +56,19 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from harness.compare.comparison import Comparison, compare
+from harness.compare.comparison import Comparison
 from harness.core.errors import OptionError
 from harness.core.trajectory import Solution
 from harness.runs.base import Prepared
-from harness.runs.oscillator import PreparedOscillator, predicted_junction_inertia_error, signals_of
-from harness.runs.pendulum import PreparedPendulum
-from harness.solvers.mujoco.eliminated import (
-    STEP_ERROR,
-    EliminatedSolution,
-    simulate_eliminated,
-    simulate_pendulum_eliminated,
-)
+from harness.solvers.mujoco.eliminated import STEP_ERROR, EliminatedSolution
 from harness.solvers.mujoco.engine import MujocoSolution
-from harness.solvers.mujoco.oscillator import oscillator_job
 from harness.solvers.mujoco.options import (
     STABILITY_LIMIT,
     Integrator,
     MujocoOptions,
-    fastest_frequency,
     steps_to,
 )
-from harness.solvers.mujoco.pendulum import pendulum_job
-from harness.solvers.reference.oscillator import solve_reference
-from harness.solvers.reference.pendulum import solve_pendulum_reference
-from harness.systems.oscillator import exact
-from harness.core.springs import junction_frequency
-from harness.systems.pendulum.equations import turning_point as pendulum_turning_point
-from harness.systems.oscillator.system import OSCILLATOR
-from harness.systems.pendulum.system import PENDULUM
+from harness.studies.registry import study_of
 
 #: The modelling model's relative shortfall held back at small mu (module docstring): 5x the
 #: largest measured, 1.9e-4 (fig2b, mu = 1e-4).
@@ -121,9 +105,6 @@ MIN_STEPS_PER_PERIOD = 100
 
 _EPS = float(np.finfo(float).eps)
 
-#: Points per exact period of the grid on which the law's x error is maximised: the error
-#: peaks where |v| does, and this grid misses the peak by (pi / 2000)^2 / 2 ~ 1e-6 relative.
-_LAW_GRID_PER_PERIOD = 2000
 #: The probe mass of the law's linear coefficient: its O(mu) nonlinearity is then ~1e-6.
 _PROBE_MU = 1e-6
 #: Refinements of mu on the modelling model: each cuts its nonlinearity by a factor ~mu K.
@@ -136,7 +117,7 @@ class Advice:
 
     Attributes
     ----------
-    prepared : PreparedOscillator or PreparedPendulum
+    prepared : Prepared
         The scenario's case; its run length is the duration advised for.
     target : float
         The max error / amplitude over the run (module docstring: x, or the pendulum's z and phi).
@@ -168,7 +149,7 @@ class Advice:
         modelling and timestep, and misses it by its round-off (`require_reachable` refuses it).
     """
 
-    prepared: PreparedOscillator | PreparedPendulum
+    prepared: Prepared
     target: float
     mu: float | None
     h: float
@@ -295,92 +276,8 @@ class Motion:
 
 
 def motion_of(prepared: Prepared) -> Motion:
-    """The `Motion` of a prepared oscillator or pendulum run (solves its reference)."""
-    t_end = prepared.t_end
-    if isinstance(prepared, PreparedOscillator):
-        state, chain, turning = prepared.state, prepared.chain, prepared.turning
-        params = prepared.scaled.case.params
-        reference = solve_reference(chain, x0=state.z0, v0=state.v0, t_end=t_end)
-        return Motion(
-            period=prepared.exact_period,
-            periods=prepared.options.periods,
-            first_period=prepared.exact_period,
-            signals=("x",),
-            amplitudes={"x": turning.x},
-            omega_j=lambda mu: fastest_frequency(chain, turning, mu=mu),
-            junction=len(chain.springs) > 1,
-            simulate=lambda options: oscillator_job(
-                prepared.scaled.physical, x0=state.z0, v0=state.v0, t_end=t_end, options=options, turning=turning
-            ).run(),
-            simulate_eliminated=lambda h: simulate_eliminated(
-                prepared.scaled.physical, x0=state.z0, v0=state.v0, t_end=t_end, h=h, turning=turning
-            ),
-            reference=reference,
-            compare=lambda solutions, grid: compare(
-                reference,
-                solutions,
-                grid=grid,
-                first_period=prepared.exact_period,
-                signals=signals_of(chain),
-                energy=functools.partial(OSCILLATOR.massless_energy, params),
-            ),
-        )
-    if isinstance(prepared, PreparedPendulum):
-        params, state = prepared.params, prepared.state
-        reference = solve_pendulum_reference(params, state, t_end=t_end)
-        signals = ("z", "phi")
-        on_grid = reference.evaluate(np.linspace(0.0, t_end, 20_001))
-        return Motion(
-            period=prepared.shortest_period,
-            periods=t_end / prepared.shortest_period,
-            first_period=prepared.swing_period,
-            signals=signals,
-            amplitudes={s: float(np.max(np.abs(on_grid[s]))) for s in signals},
-            omega_j=lambda mu: junction_frequency(
-                params.chain, pendulum_turning_point(params, state, mu=mu).elongations, mu=mu
-            ),
-            junction=len(params.chain.springs) > 1,
-            simulate=lambda options: pendulum_job(prepared.scaled.physical, state=state, t_end=t_end, options=options).run(),
-            simulate_eliminated=lambda h: simulate_pendulum_eliminated(
-                prepared.scaled.physical, state=state, t_end=t_end, h=h
-            ),
-            reference=reference,
-            compare=lambda solutions, grid: compare(
-                reference,
-                solutions,
-                grid=grid,
-                first_period=prepared.swing_period,
-                signals=(*PENDULUM.signals, "z"),
-                energy=functools.partial(PENDULUM.massless_energy, params),
-                position=PENDULUM.position,
-            ),
-        )
-    raise OptionError(f"system must be the oscillator or the pendulum, got {type(prepared).__name__}")
-
-
-def _oscillator_law(prepared: PreparedOscillator, motion: Motion) -> Callable[[float], float]:
-    """mu -> the first-order law's max x error at mu, relative to the amplitude."""
-    grid = np.linspace(0.0, prepared.t_end, math.ceil(_LAW_GRID_PER_PERIOD * motion.periods) + 1)
-
-    def law(mu: float) -> float:
-        scale = exact.junction_inertia_time_scale(prepared.chain, prepared.turning, mu=mu)
-        return predicted_junction_inertia_error(motion.reference, grid, scale) / prepared.turning.x
-
-    return law
-
-
-def _pendulum_fit(prepared: PreparedPendulum, motion: Motion) -> tuple[Callable[[float], float], str]:
-    """mu -> K0 mu + K1 mu^2 through two RK4 runs at `PENDULUM_PROBES`, at the step rule."""
-    errors = []
-    for mu in PENDULUM_PROBES:
-        options = dataclasses.replace(prepared.options.mujoco, mu=mu, dt=None, integrator=Integrator.RK4)
-        errors.append(motion.error(motion.simulate(options)))
-    (a, b), (ea, eb) = PENDULUM_PROBES, errors
-    # e/mu = K0 + K1 mu through both points.
-    k1 = (ea / a - eb / b) / (a - b)
-    k0 = eb / b - k1 * b
-    probes = ", ".join(f"{e:.4g} at mu = {mu:g}" for mu, e in zip(PENDULUM_PROBES, errors))
-    return (lambda mu: k0 * mu + k1 * mu * mu), f"two RK4 runs: {probes}"
+    """The `Motion` of a prepared run, by its system's study (`harness.studies.registry`; solves its reference)."""
+    return study_of(prepared).motion(prepared)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -401,13 +298,11 @@ class _Modelling:
 
 
 def _modelling(prepared: Prepared, motion: Motion) -> _Modelling | None:
-    """The oscillator's law or the pendulum's probe fit; None without a junction (one spring)."""
+    """The system's modelling model (the oscillator's law, the pendulum's probe fit); None
+    without a junction (one spring)."""
     if not motion.junction:
         return None
-    if isinstance(prepared, PreparedOscillator):
-        error, source, remainder = _oscillator_law(prepared, motion), "the first-order law T_mu / T", LAW_REMAINDER
-    else:
-        (error, source), remainder = _pendulum_fit(prepared, motion), 0.0
+    error, source, remainder = study_of(prepared).modelling(prepared, motion)
     return _Modelling(error, source, remainder, error(_PROBE_MU) / _PROBE_MU)
 
 
@@ -540,7 +435,7 @@ def advise(
 
     Parameters
     ----------
-    prepared : PreparedOscillator or PreparedPendulum
+    prepared : Prepared
         From `harness.runs.api.prepare` or a scenario's ``prepare()``: the case, its duration
         and the integrator (its mu and dt are what is advised, so they are ignored).
     target : float

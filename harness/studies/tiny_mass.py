@@ -63,27 +63,19 @@ from harness.core.errors import OptionError
 from harness.core.springs import SeriesChain
 from harness.core.trajectory import Solution, Trajectory
 from harness.runs.base import Display, Prepared, Run
-from harness.runs.oscillator import PreparedOscillator, predicted_junction_inertia_error
 from harness.runs.registry import runner_of
 from harness.runs.scenario import prepare_scenario
 from harness.solvers.mujoco.batch import run_batch
 from harness.solvers.mujoco.engine import MujocoSolution, StepJob
 from harness.solvers.mujoco.options import Integrator, MujocoOptions
-from harness.solvers.mujoco.oscillator import oscillator_job
-from harness.solvers.mujoco.pendulum import pendulum_job
-from harness.solvers.reference.oscillator import solve_reference
-from harness.solvers.reference.pendulum import solve_pendulum_reference
+from harness.studies.registry import study_of
 from harness.studies.sweep import sweep
 from harness.systems.oscillator import exact
-from harness.systems.registry import SYSTEMS
 
 #: The shipped scenarios studied: the oscillator's two figures and the pendulum's.
 OSCILLATOR_PRESETS = ("fig2a", "fig2b")
 PENDULUM_PRESETS = ("fig6",)
 PRESETS = OSCILLATOR_PRESETS + PENDULUM_PRESETS
-#: The signals whose error a study reports, each relative to its reference amplitude max |s|:
-#: the body's x; the pendulum's stretch z = z1 + z2 and swing phi.
-MEASURED = {"oscillator": ("x",), "pendulum": ("z", "phi")}
 
 #: The goal of issue 10: corrected MuJoCo within this fraction of the amplitude over the
 #: oscillator presets' full duration (`GOAL_PERIODS`) at mu = `GOAL_MU`.
@@ -275,7 +267,8 @@ class MassPoint:
     error : float
         The largest of ``signal_errors``.
     signal_errors : dict
-        max |s - s_ref| / max |s_ref| over the run, per `MEASURED` signal.
+        max |s - s_ref| / max |s_ref| over the run, per measured signal
+        (`harness.studies.registry.SystemStudy.measured`).
     predicted : float
         The first-order law's x error / amplitude (oscillator); NaN where there is no law.
     """
@@ -372,9 +365,10 @@ class Correction:
     steps : int
         Steps of each run.
     time_scale : float
-        T_mu/T (oscillator); NaN for the pendulum.
+        T_mu/T by the system's first-order law (the oscillator's); NaN where it has none (the pendulum).
     errors : dict
-        Source -> the largest of its `MEASURED` signals' max |s - s_ref| / max |s_ref|.
+        Source -> the largest of its measured signals' (`SystemStudy.measured`) max |s - s_ref| /
+        max |s_ref|.
     signal_errors : dict
         Source -> signal -> that relative error.
     first_period_errors : dict
@@ -425,17 +419,11 @@ def prepare_case(name: str, *, periods: float, mu: float, integrator: Integrator
 def solve_case_reference(name: str) -> Solution:
     """The reference of scenario ``name`` over `GOAL_PERIODS` (every study's runs fit inside)."""
     prepared = prepare_case(name, periods=GOAL_PERIODS, mu=GOAL_MU)
-    if isinstance(prepared, PreparedOscillator):
-        return solve_reference(prepared.chain, x0=prepared.state.z0, v0=prepared.state.v0, t_end=prepared.t_end)
-    return solve_pendulum_reference(prepared.params, prepared.state, t_end=prepared.t_end)
+    return study_of(prepared).reference(prepared)
 
 
 def _job(prepared: Prepared, options: MujocoOptions, t_end: float, *, skip_checks: bool = False) -> StepJob:
-    physical = prepared.scaled.physical
-    if isinstance(prepared, PreparedOscillator):
-        state = prepared.state
-        return oscillator_job(physical, x0=state.z0, v0=state.v0, t_end=t_end, options=options, skip_checks=skip_checks)
-    return pendulum_job(physical, state=prepared.state, t_end=t_end, options=options, skip_checks=skip_checks)
+    return study_of(prepared).job(prepared, options, t_end, skip_checks=skip_checks)
 
 
 def _period_unit(prepared: Prepared) -> float:
@@ -473,25 +461,22 @@ def mass_sweeps(
     sweeps = []
     for name in PRESETS:
         prepared, reference = cases[name], references[name]
-        signals = MEASURED[runner_of(prepared).system.name]
+        study = study_of(prepared)
+        signals = study.measured
         points = []
         for mu in config.mus:
             run = runs[(name, mu)]
             grid = _grid(run, prepared.t_end)
             on_grid = reference.evaluate(grid)
             signal_errors = _relative(run.evaluate(grid), on_grid, signals)
-            predicted = math.nan
-            if isinstance(prepared, PreparedOscillator):
-                scale = exact.junction_inertia_time_scale(prepared.chain, prepared.turning, mu=mu)
-                amplitude = float(np.max(np.abs(on_grid["x"])))
-                predicted = predicted_junction_inertia_error(reference, grid, scale) / amplitude
+            predicted = math.nan if study.law is None else study.law.predicted_error(prepared, reference, on_grid, mu)
             points.append(MassPoint(mu, run.h, run.steps, max(signal_errors.values()), signal_errors, predicted))
         slope, coefficient = _fit(config.mus, [p.error for p in points])
         predicted_slope = (
             _fit(config.mus, [p.predicted for p in points])[0] if not math.isnan(points[0].predicted) else math.nan
         )
         sweeps.append(
-            MassSweep(name, runner_of(prepared).system.name, config.sweep_periods, tuple(points), slope, coefficient, predicted_slope)
+            MassSweep(name, study.name, config.sweep_periods, tuple(points), slope, coefficient, predicted_slope)
         )
     return tuple(sweeps)
 
@@ -502,7 +487,7 @@ def step_sweep(config: TinyMassConfig, reference: Solution, *, threads: int = 1)
     cases = {i: prepare_case(name, periods=config.sweep_periods, mu=mu, integrator=i) for i in Integrator}
     limits = {i: cases[i].timestep.limit for i in Integrator}
     t_end = cases[Integrator.RK4].t_end
-    signals = MEASURED[runner_of(cases[Integrator.RK4]).system.name]
+    signals = study_of(cases[Integrator.RK4]).measured
     fine_h = FINE_FRACTION * min(config.fractions) * limits[Integrator.RK4]
     keys = [(i, f) for i in Integrator for f in (*config.fractions, config.beyond)]
     jobs = [_job(cases[Integrator.RK4], MujocoOptions(mu=mu, dt=fine_h), t_end)]
@@ -549,8 +534,9 @@ def _sources(prepared: Prepared, runs: Sequence[MujocoSolution], time_scale: flo
         CombinedSolution(RICHARDSON2, tuple(runs[:2]), richardson_weights(2)),
         CombinedSolution(RICHARDSON3, tuple(runs), richardson_weights(3)),
     ]
-    if isinstance(prepared, PreparedOscillator):
-        sources += [rescaled(runs[0], time_scale), warped(runs[0], prepared.chain)]
+    law = study_of(prepared).law
+    if law is not None:
+        sources += law.corrections(prepared, runs[0], time_scale)
     return sources
 
 
@@ -566,8 +552,9 @@ def corrections(
         prepared = cases[name]
         scales[name] = math.nan
         ends[name] = prepared.t_end
-        if isinstance(prepared, PreparedOscillator):
-            scales[name] = exact.junction_inertia_time_scale(prepared.chain, prepared.turning, mu=mu)
+        law = study_of(prepared).law
+        if law is not None:
+            scales[name] = law.time_scale(prepared, mu)
             # The corrected clocks read the run up to t_end T_mu/T; one more factor is the margin.
             ends[name] = prepared.t_end * scales[name] ** 2
         steps[name] = _job(prepared, MujocoOptions(mu=masses[-1]), ends[name]).h
@@ -577,8 +564,8 @@ def corrections(
     results = []
     for index, name in enumerate(presets):
         prepared, reference = cases[name], references[name]
-        system = SYSTEMS[runner_of(prepared).system.name]
-        signals = MEASURED[system.name]
+        system = runner_of(prepared).system
+        signals = study_of(prepared).measured
         compared = tuple(dict.fromkeys((*system.signals, *signals)))
         coarse, fine = runs[6 * index : 6 * index + 3], runs[6 * index + 3 : 6 * index + 6]
         sources = _sources(prepared, coarse, scales[name])
