@@ -590,7 +590,7 @@ def corrections(
             system=system.name,
             prepared=prepared,
             solutions={"reference": reference, **{s.source: s for s in sources}},
-            comparison=Comparison(grid=grid, trajectories=trajectories, errors=differences, metrics={}),
+            comparison=Comparison(grid=grid, trajectories=trajectories, errors=differences, metrics={}, signals=compared),
             flags=(),
             details=None,
             wall_seconds=sum(r.wall_seconds for r in (*coarse, *fine)),
