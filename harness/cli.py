@@ -16,10 +16,8 @@ from typing import TYPE_CHECKING
 
 from harness.core.errors import HarnessInputError, OptionError
 from harness.core.version import __version__
-from harness.solvers.msm.oscillator import MsmOrder
-from harness.solvers.msm.pendulum import Variant
 from harness.solvers.mujoco.options import Integrator, MujocoOptions
-from harness.systems.registry import OSCILLATOR, PENDULUM
+from harness.arguments import SYSTEM_ARGUMENTS, add_set
 
 if TYPE_CHECKING:
     from harness.outputs.summaries.common import Summary
@@ -120,66 +118,15 @@ def _folder(text: str) -> Path:
     return Path(text)
 
 
-def _add_set(parser: argparse.ArgumentParser, help_: str) -> None:
-    parser.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE", help=help_)
-
-
-def _oscillator_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--preset", choices=sorted(OSCILLATOR.schema.presets), help="paper case (default fig2b)")
-    parser.add_argument(
-        "--spring",
-        dest="springs",
-        action="append",
-        default=[],
-        metavar="LAW:k=K,KEY=VALUE",
-        help="a spring of the chain, wall side first (repeat for each): linear:k=8, cubic:k=1,Lambda=0.8, "
-        "polynomial:k=1,a2=0.3,a3=1, expression:k=1,f=z+0.5*z**3, user:k=1,force=MOD:FN,slope=MOD:FN; "
-        "k [N/m] and L0 [m] (default 1/N); replaces the preset's springs",
-    )
-    _add_set(
-        parser,
-        "lam, alpha1, alpha2, l1_fraction, b0, psi0, z0, v0; or physical m, k1, k2, Lambda1, "
-        "Lambda2, L10, L20, Z0, V0 (SI)",
-    )
-    parser.add_argument("--msm-order", dest="msm_order", choices=[o.value for o in MsmOrder], default=MsmOrder.SECOND.value)
-
-
-def _pendulum_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--preset",
-        choices=sorted(PENDULUM.schema.presets),
-        help="paper case (default fig6, with w = 0.7: the paper does not state w)",
-    )
-    _add_set(
-        parser,
-        "lam, alpha1, alpha2, w, l1_fraction, a10, a20, psi10, psi20, z0, v0, phi0, omega0 "
-        "(unit L_s); or physical m, k1, k2, Lambda1, Lambda2, L10, L20, g (SI)",
-    )
-    parser.add_argument(
-        "--variant",
-        choices=[v.value for v in Variant],
-        default=Variant.PRINTED.value,
-        help="(41)-(43) as printed, or corrected (errata items 8-9, harness/errata.md)",
-    )
-
-
-#: Each system's own ``harness run`` options: (help, add the arguments, their names).
-SYSTEM_ARGUMENTS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], tuple[str, ...]]] = {
-    OSCILLATOR.name: ("1-DoF oscillator, paper Section 2", _oscillator_arguments, ("msm_order",)),
-    PENDULUM.name: (
-        "spring pendulum, paper Section 3; --periods counts swing periods 2 pi/w",
-        _pendulum_arguments,
-        ("variant",),
-    ),
-}
-
-
 def _epilog() -> str:
     """The systems of ``harness run`` and their presets, under the top-level help."""
+    from harness.systems.registry import SYSTEMS
+
     lines = []
-    for system in (OSCILLATOR, PENDULUM):
+    for name, arguments in SYSTEM_ARGUMENTS.items():
+        system = SYSTEMS[name]
         presets = sorted(system.schema.presets)
-        what = SYSTEM_ARGUMENTS[system.name][0].split(";")[0]
+        what = arguments.help.split(";")[0]
         lines.append(f"  {system.name:12s} {what} (preset{'s' if len(presets) > 1 else ''} {', '.join(presets)})")
     return (
         "systems of `harness run`:\n" + "\n".join(lines) + "\n\n"
@@ -242,9 +189,9 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     systems = run.add_subparsers(dest="system", required=True, parser_class=_Parser)
-    for name, (help_, add_arguments, _) in SYSTEM_ARGUMENTS.items():
-        parser_ = systems.add_parser(name, help=help_, description=help_)
-        add_arguments(parser_)
+    for name, arguments in SYSTEM_ARGUMENTS.items():
+        parser_ = systems.add_parser(name, help=arguments.help, description=arguments.help)
+        arguments.add_arguments(parser_)
         parser_.add_argument("--mu", type=_number, default=1e-4, help="junction mass / body mass (default 1e-4)")
         parser_.add_argument("--periods", type=_number, default=10.0, help="run length in periods (default 10)")
         parser_.add_argument(
@@ -302,7 +249,7 @@ def _parser() -> argparse.ArgumentParser:
     check = commands.add_parser("check", help="re-run scenarios and compare them with their golden files")
     check.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="a preset, a .toml file or a folder of them")
     check.add_argument("--baselines", type=Path, required=True, help="folder of the golden files")
-    _add_set(check, "override a parameter of every scenario that knows it, as a model change would")
+    add_set(check, "override a parameter of every scenario that knows it, as a model change would")
     check.add_argument("--out", type=_folder, default=Path("harness-out"), help="where a failure's .check.rrd goes")
     check.add_argument("--workers", type=_count("--workers"), default=None, help="processes (default: every core; more than the cores are capped at them)")
     check.add_argument("--allow-user-laws", action="store_true", help="let scenario files' user laws be imported (they run code)")
@@ -440,7 +387,9 @@ class _ScenarioParser(_Parser):
         if unknown:
             flags = [word for word in unknown if word.startswith("-")]
             given = flags[0] if flags else unknown[0]
-            systems = {preset: system.name for system in (OSCILLATOR, PENDULUM) for preset in system.schema.presets}
+            from harness.systems.registry import SYSTEMS
+
+            systems = {preset: system.name for system in SYSTEMS.values() for preset in system.schema.presets}
             first = parsed.scenarios[0]
             command = f"harness run {systems.get(first, 'SYSTEM')} --preset {first if first in systems else 'PRESET'}"
             self.error(
@@ -460,7 +409,7 @@ def _scenario_parser() -> argparse.ArgumentParser:
         "harness run SYSTEM [options] (harness run --help).",
     )
     parser.add_argument("scenarios", nargs="+", metavar="SCENARIO")
-    _add_set(parser, "override a parameter or the initial state of every scenario, as for harness run <system>")
+    add_set(parser, "override a parameter or the initial state of every scenario, as for harness run <system>")
     parser.add_argument("--out", type=_folder, default=Path("harness-out"), help="output directory (default ./harness-out)")
     parser.add_argument("--force", action="store_true", help="replace the output of a different case of the same name")
     parser.add_argument("--export", action="append", default=[], choices=["csv", "npz"], help="as for harness run <system>")
@@ -649,7 +598,7 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.name is not None and not OUTPUT_NAME.match(args.name):
         raise OptionError(f"--name must be a plain file name (letters, digits, _ . + -), got {args.name!r}")
-    choices = {name: getattr(args, name) for name in SYSTEM_ARGUMENTS[args.system][2]}
+    choices = {name: getattr(args, name) for name in SYSTEM_ARGUMENTS[args.system].choices}
     target = args.preset or args.system
     if any(spring.partition(":")[0].strip() == "user" for spring in getattr(args, "springs", ())):
         _import_from_current_folder()
@@ -773,10 +722,11 @@ def _flag_of(field: str | None) -> str | None:
 
 def _input_error_line(error: HarnessInputError) -> str:
     """The error in the command line's words: the flag that set the field, where one did."""
-    from harness.core.errors import ScenarioError
+    from harness.core.errors import PluginError, ScenarioError
 
     message = str(error)
-    flag = None if isinstance(error, ScenarioError) else _flag_of(error.field)
+    # A scenario file's key, or the environment's HARNESS_PLUGINS (whose systems may not load): no flag.
+    flag = None if isinstance(error, (ScenarioError, PluginError)) else _flag_of(error.field)
     if flag is None or flag in message:
         return f"error: {message}"
     return f"error: {message} ({flag})"

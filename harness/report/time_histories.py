@@ -10,11 +10,13 @@ lost between plotted points).
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 from harness.outputs.registry import write_outputs
 from harness.outputs.summaries.common import markdown
 from harness.report.figures import new_figure, save_figure
 from harness.report.section import Context, Figure, Section
+from harness.report.systems import REPORTS
 from harness.runs.api import case_hash, execute
 from harness.runs.base import Run
 from harness.runs.scenario import prepare_scenario
@@ -22,20 +24,18 @@ from harness.studies.sweep import sweep
 
 #: The paper's time-history figures, by the names of their shipped scenario files.
 CASES = ("fig2a", "fig2b", "fig6")
-#: What each system's figure draws: the body's displacement; the pendulum's stretch and angle.
-PLOTTED = {"oscillator": ("x",), "pendulum": ("z1", "phi")}
 COLOURS = {"reference": "black", "msm": "tab:orange", "derived": "tab:green", "mujoco": "tab:blue"}
 
 
 def run_case(name: str) -> Run:
-    """The shipped scenario ``name``, run as ``harness run NAME`` runs it."""
+    """The scenario ``name`` (a shipped one's name, or a .toml file), run as ``harness run NAME`` runs it."""
     return execute(prepare_scenario(name))
 
 
 def _draw(run: Run, context: Context, name: str) -> Figure:
     signals = run.signals
     display = run.display(signals)
-    plotted = PLOTTED[run.system]
+    plotted = REPORTS[run.system].plotted
     figure, axes = new_figure(2, len(plotted), width=6.0, height=3.0)
     for row, signal in enumerate(plotted):
         values, errors = axes[row]
@@ -68,17 +68,19 @@ class Histories:
 
 
 def histories(context: Context, cases: tuple[str, ...], label: str) -> Histories:
-    """Run the shipped scenarios ``cases`` (on the executor) and write each one's recording and figure."""
+    """Run the scenarios ``cases`` (shipped scenarios' names or .toml files, of any system, on the
+    executor) and write each one's recording and figure, named after the scenario."""
     runs = sweep(run_case, cases, executor=context.executor, label=label)
     parts, figures, recordings, numbers = [], [], [], {}
-    for name, run in zip(cases, runs):
+    names = tuple(Path(case).stem for case in cases)
+    for name, run in zip(names, runs):
         recording = f"{name}.rrd"
         summary = write_outputs(run, context.out / recording, title=name, case_hash=case_hash(run.prepared))
         figures.append(_draw(run, context, name))
         recordings.append(recording)
         numbers[name] = summary.data
         parts.append(_demoted(markdown(summary)).replace(str(context.out / recording), recording))
-    return Histories(dict(zip(cases, runs)), parts, tuple(figures), tuple(recordings), numbers)
+    return Histories(dict(zip(names, runs)), parts, tuple(figures), tuple(recordings), numbers)
 
 
 def build_time_histories(context: Context) -> Section:

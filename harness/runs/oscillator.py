@@ -19,6 +19,7 @@ from harness.core.springs import SeriesChain, TurningPoint
 from harness.core.trajectory import Solution
 from harness.runs.base import Run, RunOptions
 from harness.runs.data import ExternalData
+from harness.runs.registry import Runner
 from harness.solvers.msm import oscillator as msm
 from harness.solvers.mujoco.options import Timestep, choose_timestep
 from harness.solvers.reference.oscillator import ReferenceSolution, solve_reference
@@ -27,7 +28,7 @@ from harness.solvers.lindstedt import LindstedtSolution
 from harness.systems.derivation import derive
 from harness.systems.oscillator.chain import ChainParams
 from harness.systems.oscillator.params import AmplitudePhase, OscillatorParams, PositionVelocity
-from harness.systems.registry import OSCILLATOR
+from harness.systems.oscillator.system import OSCILLATOR
 
 def signals_of(chain: SeriesChain) -> tuple[str, ...]:
     """The compared signals of a chain: each spring's elongation z1 ... zN, and x
@@ -241,13 +242,13 @@ def predicted_junction_inertia_error(reference: ReferenceSolution, grid: np.ndar
 
 def execute(prepared: PreparedOscillator) -> OscillatorRun:
     """Run the reference, the MSM and MuJoCo on a prepared case and compare them."""
-    from harness.solvers.mujoco.oscillator import simulate_oscillator
+    from harness.solvers.mujoco.oscillator import oscillator_job
 
     started = time.perf_counter()
     options, state = prepared.options, prepared.state
     params = prepared.scaled.case.params
     reference = solve_reference(prepared.chain, x0=state.z0, v0=state.v0, t_end=prepared.t_end)
-    mujoco_solution = simulate_oscillator(
+    mujoco_solution = oscillator_job(
         prepared.scaled.physical,
         x0=state.z0,
         v0=state.v0,
@@ -255,7 +256,7 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         options=options.mujoco,
         turning=prepared.turning,
         timestep=prepared.timestep,
-    )
+    ).run()
     sources: list[Solution] = [mujoco_solution]
     msm_solution = waveform = no_derived = None
     if isinstance(params, ChainParams) and options.msm:
@@ -298,3 +299,16 @@ def execute(prepared: PreparedOscillator) -> OscillatorRun:
         details=details,
         wall_seconds=time.perf_counter() - started,
     )
+
+
+#: The oscillator's registration in the runs layer (an entry point of group ``harness.runners``).
+RUNNER = Runner(
+    system=OSCILLATOR,
+    choices={"msm_order": msm.MsmOrder.SECOND},
+    make_options=lambda periods, mujoco, *, msm, msm_order: OscillatorOptions(
+        periods=periods, msm_order=msm_order, mujoco=mujoco, msm=msm
+    ),
+    prepare=prepare,
+    execute=execute,
+    prepared_type=PreparedOscillator,
+)

@@ -30,6 +30,7 @@ from harness.core.springs import TurningPoint
 from harness.core.trajectory import Solution, Trajectory
 from harness.runs.base import Run, RunOptions
 from harness.runs.data import ExternalData
+from harness.runs.registry import Runner
 from harness.solvers.msm.pendulum import (
     PendulumInversion,
     PendulumMsmSolution,
@@ -42,7 +43,7 @@ from harness.solvers.mujoco.options import Timestep, choose_timestep
 from harness.solvers.reference.pendulum import solve_pendulum_reference
 from harness.systems.pendulum.equations import linear_periods, turning_point
 from harness.systems.pendulum.params import PendulumAmplitudes, PendulumParams, PendulumState
-from harness.systems.registry import PENDULUM
+from harness.systems.pendulum.system import PENDULUM
 
 SIGNALS = PENDULUM.signals
 
@@ -201,19 +202,19 @@ def with_total(samples: Trajectory) -> Trajectory:
 
 def execute(prepared: PreparedPendulum) -> PendulumRun:
     """Run the reference, the MSM and MuJoCo on a prepared case and compare them."""
-    from harness.solvers.mujoco.pendulum import simulate_pendulum
+    from harness.solvers.mujoco.pendulum import pendulum_job
 
     started = time.perf_counter()
     params, state, t_end = prepared.params, prepared.state, prepared.t_end
     reference = solve_pendulum_reference(params, state, t_end=t_end)
-    mujoco_solution = simulate_pendulum(
+    mujoco_solution = pendulum_job(
         prepared.scaled.physical,
         state=state,
         t_end=t_end,
         options=prepared.options.mujoco,
         turning=prepared.turning,
         timestep=prepared.timestep,
-    )
+    ).run()
     sources: list[Solution] = [mujoco_solution]
     msm_solution = None
     if prepared.inversion.applicable and prepared.options.msm:
@@ -265,3 +266,14 @@ def execute(prepared: PreparedPendulum) -> PendulumRun:
         details=details,
         wall_seconds=time.perf_counter() - started,
     )
+
+
+#: The pendulum's registration in the runs layer (an entry point of group ``harness.runners``).
+RUNNER = Runner(
+    system=PENDULUM,
+    choices={"variant": Variant.PRINTED},
+    make_options=lambda periods, mujoco, *, msm, variant: PendulumOptions(periods=periods, variant=variant, mujoco=mujoco, msm=msm),
+    prepare=prepare,
+    execute=execute,
+    prepared_type=PreparedPendulum,
+)
