@@ -140,7 +140,7 @@ def test_a_scenario_names_its_sources_and_a_data_file_beside_it(tmp_path, capsys
     capsys.readouterr()
     reference = next(exported.glob("*.reference.csv"))
     (tmp_path / "rig.csv").write_bytes(reference.read_bytes())
-    text = HEADER + f'[run]\nperiods = 2\nsources = ["reference", "mujoco"]\ncompare_with = "rig.csv"\n'
+    text = HEADER + '[run]\nperiods = 2\nsources = ["reference", "mujoco"]\ncompare_with = "rig.csv"\n'
     summary = _run_json(["run", str(_write(tmp_path, text)), "--out", str(tmp_path / "out"), "--json"], capsys)
     assert summary["sources"] == ["reference", "mujoco", "data"]
     assert summary["errors"]["msm"]["x"] is None and summary["errors"]["data"]["x"] == 0.0
