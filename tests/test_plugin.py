@@ -51,9 +51,12 @@ def test_nothing_heavy_is_loaded():
 
 
 def _failures_section(result) -> str:
-    """The FAILURES section of a pytest run's output (the short summary repeats its first line)."""
+    """The FAILURES section of a pytest run's output, without the short summary after it, which
+    repeats its first line (whole under CI=true, where pytest does not cut it to the terminal)."""
     text = result.stdout.str()
-    return text[text.index("= FAILURES =") :]
+    section = text[text.index("= FAILURES =") :]
+    end = section.find("short test summary info")
+    return section if end < 0 else section[:end]
 
 
 def test_a_missing_baseline_fails_once_with_the_hint_to_regenerate(pytester):
