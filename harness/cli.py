@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from harness.core.errors import HarnessInputError, OptionError
+from harness.core.validation import available_cores
 from harness.core.version import __version__
 from harness.solvers.mujoco.options import Integrator, MujocoOptions
 from harness.arguments import SYSTEM_ARGUMENTS, add_set
@@ -86,14 +87,6 @@ def _number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
 
 
-def _cores() -> int:
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
 def _count(flag: str) -> Callable[[str], int]:
     """The type of a count of processes (``--jobs``, ``--workers``): a whole number >= 1,
     capped at the cores with a one-line note (more processes than cores only queue for them)."""
@@ -102,7 +95,7 @@ def _count(flag: str) -> Callable[[str], int]:
         value = _whole_number(text)
         if value < 1:
             raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
-        cores = _cores()
+        cores = available_cores()
         if value > cores:
             sys.stderr.write(f"harness: note: {flag} {value} is more than the {cores} cores; using {cores}\n")
             return cores

@@ -102,7 +102,7 @@ def test_every_count_refuses_zero_negatives_and_fractions_alike(command, value, 
 
 
 def test_a_count_above_the_cores_is_capped_with_a_note(monkeypatch, capsys):
-    monkeypatch.setattr(cli, "_cores", lambda: 2)
+    monkeypatch.setattr(cli, "available_cores", lambda: 2)
     args = cli._parser().parse_args(["validate", "--jobs", "40"])
     assert args.jobs == 2
     assert capsys.readouterr().err == "harness: note: --jobs 40 is more than the 2 cores; using 2\n"

@@ -23,6 +23,7 @@ import harness
 from harness.cli import main
 from harness.core.errors import OptionError
 from harness.core.toml import shipped_scenarios
+from harness.core.validation import available_cores
 from harness.outputs import recording as recording_module
 from harness.regression import check as check_module
 from harness.regression.baseline import Baseline, read_baseline, write_baseline
@@ -344,7 +345,7 @@ def test_workers_below_one_are_refused_and_above_the_cores_capped():
         with pytest.raises(OptionError, match="workers must be a whole number >= 1") as refused:
             require_workers(workers)
         assert refused.value.field == "workers"
-    assert require_workers(10**6) == require_workers(None) == (os.cpu_count() or 1)
+    assert require_workers(10**6) == require_workers(None) == available_cores()
 
 
 # --- SIGINT and SIGTERM ---------------------------------------------------------------------------

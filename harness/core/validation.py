@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 from harness.core.errors import HarnessInputError, OptionError, ParameterError
 
@@ -62,3 +63,18 @@ def require_open_unit(name: str, value: float) -> float:
     if not 0.0 < number < 1.0:
         raise ParameterError(f"{name} must be in (0, 1), got {value!r}", field=name)
     return number
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def require_process_count(name: str, value: object) -> int:
+    """A count of worker processes (``jobs``, ``workers``): a whole number >= 1, or `OptionError`."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise OptionError(f"{name} must be a whole number >= 1, got {value!r}", field=name)
+    return value

@@ -25,7 +25,6 @@ import dataclasses
 import enum
 import math
 import multiprocessing
-import os
 import signal
 import threading
 import time
@@ -35,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.core.errors import OptionError
+from harness.core.validation import available_cores, require_process_count
 from harness.regression.baseline import (
     Baseline,
     BaselineError,
@@ -111,12 +110,8 @@ class ScenarioCheck:
 def require_workers(workers: object) -> int:
     """``workers`` as a whole number >= 1 capped at the cores (more would only queue), None for
     every core; `OptionError` otherwise."""
-    cores = os.cpu_count() or 1
-    if workers is None:
-        return cores
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise OptionError(f"workers must be a whole number >= 1, got {workers!r}", field="workers")
-    return min(workers, cores)
+    cores = available_cores()
+    return cores if workers is None else min(require_process_count("workers", workers), cores)
 
 
 def remake_command(scenario: Scenario, directory: Path) -> str:

@@ -24,7 +24,8 @@ from typing import Any, TextIO
 from harness.core.version import __version__, library_versions
 from harness.outputs.files import require_writable_directory, write_atomically
 from harness.report.section import Context, Goal, Section, Table
-from harness.studies.sweep import local_pool, require_jobs
+from harness.core.validation import require_process_count
+from harness.studies.sweep import local_pool
 
 #: Every section, in report order: (module of `harness.report`, its build function).
 SECTIONS: tuple[tuple[str, str], ...] = (
@@ -221,7 +222,7 @@ def validate(
     log : text stream
         Where each section's wall time is printed.
     """
-    out, jobs = check_out(out), require_jobs(jobs)
+    out, jobs = check_out(out), require_process_count("jobs", jobs)
     builders = section_builders() if builders is None else list(builders)
     started = time.perf_counter()
     with _staging(out) as staging, _executor(jobs, executor) as pool:

@@ -18,7 +18,7 @@ from typing import TypeVar
 
 from tqdm import tqdm
 
-from harness.core.errors import OptionError
+from harness.core.validation import require_process_count
 
 Point = TypeVar("Point")
 Result = TypeVar("Result")
@@ -31,20 +31,13 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def require_jobs(jobs: object) -> int:
-    """``jobs`` as a whole number >= 1, or `OptionError`."""
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise OptionError(f"jobs must be a whole number >= 1, got {jobs!r}")
-    return jobs
-
-
 @contextlib.contextmanager
 def local_pool(jobs: int) -> Iterator[concurrent.futures.Executor]:
     """A process pool of ``jobs`` workers that ignore SIGINT; shut down, cancelling what is
     queued, on exit (also on Ctrl-C). Workers start by ``forkserver``: MuJoCo and numba hold
     threads, which ``fork`` would copy in an undefined state."""
     pool = concurrent.futures.ProcessPoolExecutor(
-        max_workers=require_jobs(jobs),
+        max_workers=require_process_count("jobs", jobs),
         mp_context=multiprocessing.get_context("forkserver"),
         initializer=_ignore_sigint,
     )
