@@ -187,12 +187,6 @@ def _staging(out: Path) -> Iterator[Path]:
         shutil.rmtree(staging, ignore_errors=True)
 
 
-def check_out(out: str | Path) -> Path:
-    """``out`` as a folder that is, or can be, created and written; `OptionError` otherwise
-    (`harness.outputs.files.require_writable_directory`)."""
-    return require_writable_directory(out)
-
-
 def validate(
     out: str | Path,
     *,
@@ -222,7 +216,7 @@ def validate(
     log : text stream
         Where each section's wall time is printed.
     """
-    out, jobs = check_out(out), require_process_count("jobs", jobs)
+    out, jobs = require_writable_directory(out), require_process_count("jobs", jobs)
     builders = section_builders() if builders is None else list(builders)
     started = time.perf_counter()
     with _staging(out) as staging, _executor(jobs, executor) as pool:
