@@ -6,8 +6,10 @@ the same process, each side timed several times and the median taken.
 
 from __future__ import annotations
 
+import concurrent.futures
 import importlib.util
 import json
+import math
 import statistics
 import sys
 import tempfile
@@ -15,6 +17,7 @@ import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from harness.core.trajectory import Trajectory
@@ -47,14 +50,30 @@ FIGURES: dict[str, tuple[str, str]] = {
     "reference_x_error": ("L", "max |x - truth| of the reference (truth: the reference at rtol 1e-13)"),
     "ida_x_error": ("L", "max |x - truth| of IDA at rtol 1e-11"),
     "rerun_samples_per_s": ("samples/s", "time samples (15 scalars + 3D scene) written to a recording per second"),
+    "parallel_ceiling_2_over_1": (
+        "ratio",
+        "what this machine gives 2 workers at best: two equal CPU-bound loops that share nothing (numba, no GIL), "
+        "one after the other over side by side on 2 threads",
+    ),
     "check_speedup_2_over_1": ("ratio", "harness check of 6 scenarios: wall time on 1 worker over 2 workers"),
+    "check_fixed_cost_seconds": (
+        "s",
+        "the check on 2 workers minus its ideal share (1-worker time / ceiling): starting the workers, "
+        "returning the runs (pickled, ~21 MB) and the uneven last scenario",
+    ),
     "mujoco_batch_speedup_2_over_1": (
         "ratio",
         "a MuJoCo batch (4 runs of Fig. 2(a), 10 periods, mu = 1e-4; rollout and finish) on 1 thread over 2 threads",
     ),
+    "mujoco_batch_fixed_cost_seconds": ("s", "the batch on 2 threads minus its ideal share (1-thread time / ceiling)"),
     "reference_sweep_speedup_2_over_1": (
         "ratio",
         "a reference sweep (Figs. 2(a), 2(b), 6 twice, 10 periods) in-process over a warm 2-process pool",
+    ),
+    "reference_sweep_fixed_cost_seconds": (
+        "s",
+        "the sweep on the pool minus its ideal share (in-process time / ceiling): pickling, and the 6 points' "
+        "uneven costs on 2 workers",
     ),
 }
 
@@ -203,9 +222,41 @@ def recording_throughput(samples: int) -> float:
     return samples / elapsed
 
 
-def check_speedup(rounds: int = 3) -> float:
-    """Wall time of checking 6 scenarios (fig2b with six lam, 5 periods each) on 1 process over
-    2, interleaved, medians; the baselines are made once before the timing."""
+@numba.njit(nogil=True, cache=True)
+def _spin(count: int) -> float:
+    # A dependent chain of square roots: all arithmetic, no memory traffic, no shared data.
+    x = 0.0
+    for i in range(count):
+        x = math.sqrt(x + i)
+    return x
+
+
+def parallel_ceiling(rounds: int = ROUNDS) -> float:
+    """The 2-over-1 speed-up of two equal `_spin` loops (~0.3 s each) on 2 threads against one
+    after the other: what the machine itself allows 2 workers (shared cores, clock, neighbours)."""
+    count = 30_000_000
+    _spin(1)  # compile outside the timing
+
+    def serial() -> float:
+        return _timed(lambda: (_spin(count), _spin(count)))
+
+    def side_by_side() -> float:
+        with concurrent.futures.ThreadPoolExecutor(2) as pool:
+            return _timed(lambda: list(pool.map(_spin, (count, count))))
+
+    times = _interleaved_medians({"one": serial, "two": side_by_side}, rounds=rounds)
+    return times["one"] / times["two"]
+
+
+def _speedup(times: Mapping[str, float], one: str, two: str, ceiling: float) -> tuple[float, float]:
+    """(1-worker time over 2-worker time, 2-worker time minus 1-worker time / ``ceiling``)."""
+    return times[one] / times[two], times[two] - times[one] / ceiling
+
+
+def check_speedup(ceiling: float, rounds: int = 3) -> dict[str, float]:
+    """Checking 6 scenarios (fig2b with six lam, 5 periods each) on 1 process and on 2,
+    interleaved, medians: the speed-up and the fixed cost (`_speedup`); the baselines are made
+    once before the timing."""
     from harness.regression.baseline import baseline_of, baseline_path, write_baseline
     from harness.regression.check import check_scenarios, load_baselines, run_all
     from harness.runs.scenario import load_scenario
@@ -227,10 +278,11 @@ def check_speedup(rounds: int = 3) -> float:
             return lambda: _timed(lambda: check_scenarios(scenarios, prepared, baselines, workers=workers))
 
         times = _interleaved_medians({"one": timed(1), "two": timed(2)}, rounds=rounds)
-    return times["one"] / times["two"]
+    speedup, fixed_cost = _speedup(times, "one", "two", ceiling)
+    return {"check_speedup_2_over_1": speedup, "check_fixed_cost_seconds": fixed_cost}
 
 
-def sweep_speedups(rounds: int = 3) -> dict[str, float]:
+def sweep_speedups(ceiling: float, rounds: int = 3) -> dict[str, float]:
     """The sweeps' speed-up on 2 workers against 1, each pair interleaved, medians.
 
     A MuJoCo batch (`harness.solvers.mujoco.batch.run_batch`) on 2 threads against 1, and the
@@ -266,9 +318,13 @@ def sweep_speedups(rounds: int = 3) -> dict[str, float]:
             },
             rounds=rounds,
         )
+    batch_speedup, batch_cost = _speedup(batch, 1, 2, ceiling)
+    sweep_speedup, sweep_cost = _speedup(references, "in_process", "pool", ceiling)
     return {
-        "mujoco_batch_speedup_2_over_1": batch[1] / batch[2],
-        "reference_sweep_speedup_2_over_1": references["in_process"] / references["pool"],
+        "mujoco_batch_speedup_2_over_1": batch_speedup,
+        "mujoco_batch_fixed_cost_seconds": batch_cost,
+        "reference_sweep_speedup_2_over_1": sweep_speedup,
+        "reference_sweep_fixed_cost_seconds": sweep_cost,
     }
 
 
@@ -291,8 +347,9 @@ def measure() -> dict[str, float]:
         "native_steps_per_s": native,
         **_ida_figures(),
         "rerun_samples_per_s": statistics.median(recording_throughput(20_000) for _ in range(3)),
-        "check_speedup_2_over_1": check_speedup(),
-        **sweep_speedups(),
+        "parallel_ceiling_2_over_1": (ceiling := parallel_ceiling()),
+        **check_speedup(ceiling),
+        **sweep_speedups(ceiling),
     }
 
 

@@ -28,6 +28,19 @@ if not os.environ.get("HARNESS_CACHE"):
     atexit.register(shutil.rmtree, os.environ["HARNESS_CACHE"], ignore_errors=True)
 
 
+#: Session fixtures that cost tens of seconds: every test that uses one runs on the same xdist
+#: worker (``--dist loadgroup`` in pyproject.toml), so that each is built once per run.
+SHARED_EXPENSIVE = ("quick_report",)
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the xdist_group marks
+def pytest_collection_modifyitems(items):
+    for item in items:
+        for name in SHARED_EXPENSIVE:
+            if name in getattr(item, "fixturenames", ()):
+                item.add_marker(pytest.mark.xdist_group(name))
+
+
 @pytest.fixture(scope="session", params=["fig2a", "fig2b"])
 def preset_case(request):
     return PRESETS[request.param]

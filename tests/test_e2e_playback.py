@@ -115,6 +115,9 @@ def _assert_errors_drawn_as_curves(png: Path, signals) -> None:
 
 
 @pytest.mark.e2e
+# 95-110 s: three real fig6 shots. The fast twins stay in the default run: the fig2b playback above
+# (one real browser), and the fig6 fixture screenshot's pixel checks below.
+@pytest.mark.slow
 def test_fig6_snapshots_pass_their_checks_three_times_in_a_row(browser, fig6_run, capsys):
     """Issue 8: three of three fig6 shots came out blank or partly drawn, without an error.
 

@@ -7,9 +7,11 @@ from __future__ import annotations
 import errno
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -257,23 +259,31 @@ def test_a_long_run_shows_progress_on_a_terminal(tmp_path):
     primary, secondary = pty.openpty()
     # A terminal of 24 x 100: a new pty has 0 columns, where tqdm draws nothing.
     fcntl.ioctl(secondary, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
-    # About 6e5 steps, 4 s of stepping here: past the bar's 2 s delay.
+    # About 6e5 steps, 4 s of stepping here: past the bar's 2 s delay. The event awaited is the
+    # bar on the terminal; the run is then ended (SIGTERM), not waited for.
     command = [sys.executable, "-m", "harness.cli", "run", "oscillator", "--dt", "9.07e-5", "--out", str(tmp_path)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=secondary, cwd=ROOT)
     os.close(secondary)
     seen = b""
-    while True:
-        try:
-            chunk = os.read(primary, 4096)
-        except OSError:  # the child closed the terminal
-            break
-        if not chunk:
-            break
-        seen += chunk
-    process.communicate(timeout=60)
-    os.close(primary)
-    assert process.returncode == 0
+    try:
+        deadline = time.monotonic() + 120
+        while not (b"MuJoCo" in seen and b"step" in seen) and time.monotonic() < deadline:
+            if not select.select([primary], [], [], deadline - time.monotonic())[0]:
+                break
+            try:
+                chunk = os.read(primary, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            seen += chunk
+    finally:
+        process.terminate()
+        process.communicate(timeout=60)
+        os.close(primary)
     assert b"MuJoCo" in seen and b"step" in seen, seen[-500:]
+    # Ended while stepping, by the signal: the run had not finished on its own before the bar.
+    assert process.returncode == 128 + signal.SIGTERM, seen[-500:]
 
 
 def test_a_failed_export_leaves_neither_the_exports_nor_the_recording(tmp_path, capsys, monkeypatch):

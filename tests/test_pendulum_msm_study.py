@@ -52,20 +52,27 @@ def test_the_w_axis_keeps_out_of_the_resonance_guard_and_holds_fig6_and_the_edge
     assert min(abs(4 * w * w - 1) for w in ws) < 0.06  # the edge of |4 w^2 - 1| < 0.05
 
 
-def test_the_validity_map_on_a_tiny_grid_is_indexed_scale_by_w():
-    result = study.validity_study(w_count=1, scale_count=1, variant=Variant.PRINTED)
-    # w: 0.3, the resonance edge, Fig. 6's 0.7; scales: 0.125 and 1.
-    assert result.ws.size == 3 and result.scales.tolist() == [0.125, 1.0]
-    assert result.period_error_z.shape == (2, 3) == result.waveform_error.shape
+def test_the_validity_map_is_indexed_scale_by_w(quick_report):
+    # The quick report's map (conftest's session report): validity_study(w_count=2, scale_count=1).
+    numbers = quick_report.section("msm_validity_pendulum").numbers
+    ws = np.array(numbers["ws"])
+    period_z, waveform = np.array(numbers["period_error_z"]), np.array(numbers["waveform_error"])
+    resolved = np.array(numbers["resolved"])
+    # w: 0.3, the resonance edge, Fig. 6's 0.7, 0.98; scales: 0.125 and 1.
+    assert ws.size == 4 and numbers["scales"] == [0.125, 1.0] and numbers["variant"] == Variant.PRINTED.value
+    assert period_z.shape == (2, 4) == waveform.shape == resolved.shape
+    fig7, resonance = ws.tolist().index(study.FIG7_W), 1
     fig6 = study.solve_point(study.PendulumPoint(2.5, 0.7, 0.07, 0.27, Variant.PRINTED))
-    assert result.period_error_z[1, 2] == fig6.period_errors["z"]
-    # The amplitudes shrink by 8: the MSM's errors shrink with them at w = 0.3 and 0.7
-    # (measured 1.1e-4 against 3.1e-3 and 2.1e-4 against 1.8e-3 in T_z).
-    assert result.period_error_z[0, 0] < result.period_error_z[1, 0]
-    assert result.waveform_error[0, 2] < result.waveform_error[1, 2]
+    # The map's point ran in a pool worker, this one here: the same code on the same machine,
+    # equal to round-off (1e-12 relative; the neighbouring points differ by 5 % and more).
+    assert period_z[1, fig7] == pytest.approx(fig6.period_errors["z"], rel=1e-12)
+    # The amplitudes shrink by 8: the MSM's errors shrink with them at w = 0.3 (T_z) and 0.7
+    # (waveform); measured 4.4e-5 against 3.3e-3 and 1.2e-2 against 7.4e-2.
+    assert period_z[0, 0] < period_z[1, 0]
+    assert waveform[0, fig7] < waveform[1, fig7]
     # Next to 4 w^2 = 1 the lines are not resolved over 10 swings; at 0.3 and 0.7 they are.
-    assert result.resolved[:, 1].tolist() == [False, False]
-    assert result.resolved[:, [0, 2]].all()
+    assert resolved[:, resonance].tolist() == [False, False]
+    assert resolved[:, [0, fig7]].all()
 
 
 def test_largest_valid_scale_reads_each_column_from_the_smallest_scale():

@@ -1,4 +1,9 @@
-"""The pytest plugin (issue 9, part 5), tried from a user's project with pytester."""
+"""The pytest plugin (issue 9, part 5), tried from a user's project with pytester.
+
+The user's pytest runs in this process (``runpytest_inprocess``: 1-2 s a run against 4-8 s in a
+subprocess, which imports harness afresh), except where the test is about a fresh process (what
+the plugin imports) or changes the plugin module (a stand-in for `check_scenario`).
+"""
 
 from __future__ import annotations
 
@@ -12,14 +17,14 @@ SCENARIO = 'format_version = 1\nsystem = "oscillator"\npreset = "fig2b"\n[run]\n
 def test_the_fixture_checks_a_scenario_against_a_baseline_beside_the_test(pytester):
     pytester.makepyfile(test_user=USER_TEST)
     pytester.path.joinpath("case.toml").write_text(SCENARIO)
-    first = pytester.runpytest_subprocess("--harness-regen")
+    first = pytester.runpytest_inprocess("--harness-regen")
     first.assert_outcomes(failed=1)  # a regeneration never passes
     first.stdout.fnmatch_lines(["*baseline regenerated*"])
     assert (pytester.path / "baselines" / "case.npz").exists()
-    pytester.runpytest_subprocess().assert_outcomes(passed=1)
+    pytester.runpytest_inprocess().assert_outcomes(passed=1)
     # A model change, as a user's edit would make it, fails with the report.
     pytester.path.joinpath("case.toml").write_text(SCENARIO.replace("[run]", "[parameters]\nalpha1 = 2.0\n[run]"))
-    changed = pytester.runpytest_subprocess()
+    changed = pytester.runpytest_inprocess()
     changed.assert_outcomes(failed=1)
     changed.stdout.fnmatch_lines(["*baseline made from another scenario*"])
 
@@ -30,11 +35,11 @@ def test_a_folder_of_scenarios_is_collected_by_the_ini_option_and_no_other_toml(
     folder.joinpath("one.toml").write_text(SCENARIO)
     folder.joinpath("two.toml").write_text(SCENARIO.replace("periods = 2", "periods = 1"))
     pytester.path.joinpath("other.toml").write_text("not = 'a scenario'\n")
-    collected = pytester.runpytest_subprocess("--collect-only", "-q")
+    collected = pytester.runpytest_inprocess("--collect-only", "-q")
     collected.stdout.fnmatch_lines(["*one.toml::one*", "*two.toml::two*"])
     assert "pyproject" not in collected.stdout.str() and "other.toml" not in collected.stdout.str()
-    pytester.runpytest_subprocess("--harness-regen").assert_outcomes(failed=2)
-    pytester.runpytest_subprocess().assert_outcomes(passed=2)
+    pytester.runpytest_inprocess("--harness-regen").assert_outcomes(failed=2)
+    pytester.runpytest_inprocess().assert_outcomes(passed=2)
 
 
 def test_the_plugin_imports_nothing_heavy_until_a_check_runs(pytester):
@@ -62,7 +67,7 @@ def _failures_section(result) -> str:
 def test_a_missing_baseline_fails_once_with_the_hint_to_regenerate(pytester):
     pytester.makepyfile(test_user=USER_TEST)
     pytester.path.joinpath("case.toml").write_text(SCENARIO)
-    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result = pytester.runpytest_inprocess("-p", "no:cacheprovider")
     result.assert_outcomes(failed=1)
     failures = _failures_section(result)
     assert failures.count("baseline not found") == 1 and "--harness-regen" in failures
@@ -72,7 +77,7 @@ def test_a_missing_baseline_fails_once_with_the_hint_to_regenerate(pytester):
 def test_a_scenario_error_fails_without_the_regenerate_hint(pytester):
     pytester.makepyfile(test_user=USER_TEST)
     pytester.path.joinpath("case.toml").write_text("format_version = 1\nsystem = [\n")  # invalid TOML
-    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result = pytester.runpytest_inprocess("-p", "no:cacheprovider")
     result.assert_outcomes(failed=1)
     failures = _failures_section(result)
     assert "case.toml" in failures and "--harness-regen" not in failures
@@ -83,7 +88,7 @@ def test_a_scenarios_folder_that_does_not_exist_is_a_usage_error_naming_it(pytes
     import pytest
 
     pytester.makepyprojecttoml('[tool.pytest.ini_options]\nharness_scenarios = ["no_such_folder"]\n')
-    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result = pytester.runpytest_inprocess("-p", "no:cacheprovider")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     assert "harness_scenarios" in result.stderr.str() and "no_such_folder" in result.stderr.str()
 

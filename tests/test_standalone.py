@@ -145,10 +145,16 @@ def test_every_figure_measure_returns_is_documented(monkeypatch):
     monkeypatch.setattr(bench, "step_rates", lambda: rates)
     monkeypatch.setattr(bench, "reference_versus_ida", lambda: solvers)
     monkeypatch.setattr(bench, "recording_throughput", lambda samples: 1e5)
-    monkeypatch.setattr(bench, "check_speedup", lambda: 1.8)
+    monkeypatch.setattr(bench, "parallel_ceiling", lambda: 1.9)
+    monkeypatch.setattr(bench, "check_speedup", lambda ceiling: {"check_speedup_2_over_1": 1.8, "check_fixed_cost_seconds": 0.1})
     monkeypatch.setattr(bench, "user_law_ratio", lambda: 0.99)
-    speedups = {"mujoco_batch_speedup_2_over_1": 1.8, "reference_sweep_speedup_2_over_1": 1.85}
-    monkeypatch.setattr(bench, "sweep_speedups", lambda: dict(speedups))
+    speedups = {
+        "mujoco_batch_speedup_2_over_1": 1.8,
+        "mujoco_batch_fixed_cost_seconds": 0.01,
+        "reference_sweep_speedup_2_over_1": 1.85,
+        "reference_sweep_fixed_cost_seconds": 0.02,
+    }
+    monkeypatch.setattr(bench, "sweep_speedups", lambda ceiling: dict(speedups))
     figures = bench.measure()
     assert list(figures) == list(bench.FIGURES)
     assert figures["reference_speedup_vs_ida"] == 16.0
@@ -428,3 +434,10 @@ def test_a_missing_ida_says_how_to_install_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "sksundae.ida", None)  # what an environment without it imports
     with pytest.raises(ModuleNotFoundError, match=r"pip install 'harness\[ida\]'"):
         solve_oscillator_ida(PRESETS["fig2a"].params, x0=0.1, v0=0.0, t_eval=np.linspace(0.0, 1.0, 3))
+
+
+def test_a_speedup_and_its_fixed_cost_are_read_against_the_ceiling():
+    # 4 s on one worker, 2.5 s on two, on a machine whose ceiling is 2: the ideal share is 2 s,
+    # so 0.5 s is fixed cost (start, transport, imbalance), and the speed-up 1.6.
+    speedup, fixed_cost = bench._speedup({"one": 4.0, "two": 2.5}, "one", "two", ceiling=2.0)
+    assert (speedup, fixed_cost) == (1.6, 0.5)

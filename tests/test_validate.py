@@ -87,6 +87,9 @@ def _one_recording(context: Context) -> Section:
     return Section(key="one", title="One recording", body="A synthetic recording.", recordings=("synthetic.rrd",))
 
 
+# 31-44 s in a real browser. The fast twins stay in the default run: the session test below (every
+# shot in one browser, with fakes) and the real-browser playback of tests/test_e2e_playback.py.
+@pytest.mark.slow
 def test_each_recording_gets_a_snapshot_or_the_report_says_why_not(tmp_path):
     from harness.outputs.snapshot import BrowserUnavailable, find_chromium, _playwright
 
@@ -203,6 +206,9 @@ def test_sweep_on_a_process_pool_returns_what_runs_in_process():
         assert a.flat_metrics() == b.flat_metrics()
 
 
+# 17-24 s (a local cluster starts 2 worker processes). Its fast twin, the process pool against
+# in-process, stays in the default run: both go through the same `sweep(executor=)` seam.
+@pytest.mark.slow
 def test_a_dask_local_cluster_gives_the_same_numbers_as_the_local_pool():
     distributed = pytest.importorskip("distributed", reason="dask.distributed is the optional extra 'cluster'")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:

@@ -7,6 +7,7 @@ Sockets and processes are read from /proc (Linux); elsewhere these tests are ski
 from __future__ import annotations
 
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -107,13 +108,25 @@ def _in_group(pgid: int) -> list[int]:
 
 
 def _wait_gone(pids, timeout: float = 10.0) -> list[int]:
+    """The pids still running after ``timeout`` s: each exit is awaited on its pidfd, which
+    becomes readable when the process ends (a zombie counts as ended), with no polling."""
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        left = [pid for pid in pids if _alive(pid)]
-        if not left:
-            return []
-        time.sleep(0.05)
-    return [pid for pid in pids if _alive(pid)]
+    handles = {}
+    for pid in pids:
+        try:
+            handles[os.pidfd_open(pid)] = pid
+        except ProcessLookupError:
+            pass  # gone already
+    try:
+        while handles and (left := deadline - time.monotonic()) > 0:
+            ended, _, _ = select.select(list(handles), [], [], left)
+            for handle in ended:
+                os.close(handle)
+                del handles[handle]
+        return [pid for pid in handles.values() if _alive(pid)]
+    finally:
+        for handle in handles:
+            os.close(handle)
 
 
 def _start_view(recording: Path, port: int) -> tuple[subprocess.Popen, str]:
