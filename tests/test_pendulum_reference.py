@@ -416,3 +416,50 @@ def test_si_integration_matches_the_dimensionless_reference():
     assert np.max(np.abs(rate / (length * omega) - ours["v"])) <= 3e-11
     assert np.max(np.abs(phi - ours["phi"])) <= 3e-11
     assert np.max(np.abs(phi_rate / omega - ours["omega"])) <= 3e-11
+
+
+@pytest.mark.parametrize(
+    "alphas",
+    [(FIG6.alpha1, FIG6.alpha2), (0.0, 0.8), (-0.05, 0.3)],
+    ids=["fig6 (hardening)", "one linear spring", "one softening spring"],
+)
+def test_the_compiled_right_hand_side_is_the_python_one_bit_for_bit(alphas):
+    # The fast path (harness.solvers.reference.pendulum_rhs) against its plain twin, in this
+    # process: the same libm calls in the same order, so equal bits, not a tolerance. The
+    # softening spring's states reach past its largest force too (NaN in both).
+    from harness.solvers.reference.pendulum_rhs import compiled_rhs
+
+    chain = SeriesChain.cubic(FIG6.chain.stiffnesses, alphas)
+    plain, compiled = reduced_rhs(chain, FIG6.w, 1.0), compiled_rhs(chain, FIG6.w, 1.0)
+    rng = np.random.default_rng(16)
+    for _ in range(2000):
+        y = np.array([FIG6.w**2 * (1.0 + rng.normal(0.0, 0.5)), *rng.normal(0.0, 0.5, 3)])
+        expected, got = np.array(plain(0.0, y)), np.array(compiled(0.0, y))
+        assert np.array_equal(expected, got, equal_nan=True), (y, expected, got)
+
+
+def test_a_law_other_than_the_cubic_keeps_the_python_right_hand_side():
+    from harness.core.laws import PolynomialSpring
+    from harness.solvers.reference.pendulum_rhs import compiled_rhs
+
+    chain = SeriesChain(FIG6.chain.stiffnesses, (CubicSpring(FIG6.alpha1), PolynomialSpring((0.0, 1.0, 0.0, FIG6.alpha2))))
+    assert compiled_rhs(chain, FIG6.w, 1.0) is None
+
+
+def test_the_dense_output_evaluated_at_once_is_scipys_bit_for_bit():
+    # harness.solvers.reference.driver.Dop853Dense against the OdeSolution it is built from, in
+    # this process: the same segment lookup and the same elementwise operations, so equal bits.
+    # The times include the step times themselves (the lookup's ties), times before and after
+    # the run (the first and last segment extrapolate), and more times than one pass takes.
+    from scipy import integrate
+
+    from harness.solvers.reference import driver
+
+    rhs = reduced_rhs(FIG6.chain, FIG6.w, 1.0)
+    result = integrate.solve_ivp(rhs, (0.0, 30.0), [FIG6.w**2 + 0.1, 0.0, 0.3, 0.0], method="DOP853", rtol=1e-10, dense_output=True)
+    dense = driver.Dop853Dense(result.sol)
+    rng = np.random.default_rng(16)
+    t = np.concatenate([result.sol.ts, [-0.5, 30.5], rng.uniform(0.0, 30.0, driver.DENSE_CHUNK + 1000)])
+    assert np.array_equal(dense(t), result.sol(t))
+    with pytest.raises(ValueError, match="t must be 1-D"):
+        dense(np.zeros((2, 2)))

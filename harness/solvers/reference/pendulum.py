@@ -2,7 +2,9 @@
 
 The junction balance (36) makes the chain force F a coordinate, as for the oscillator; the ODE
 in (F, v, phi, omega), in which (36) holds by construction, and its energy are those of
-`harness.systems.pendulum.equations`. It is integrated by scipy's DOP853 with a step cap
+`harness.systems.pendulum.equations` (for cubic springs, its compiled twin in
+`harness.solvers.reference.pendulum_rhs`, the same bits). It is integrated by scipy's DOP853
+with a step cap
 (`harness.solvers.reference.driver`). `solve_paper_length_unit_reading` integrates the same
 equations with the radius misread in the unit L = L10 + L20 (ERRATA item 5); it exists to
 measure that misreading.
@@ -17,6 +19,7 @@ import numpy as np
 
 from harness.core.springs import SeriesChain
 from harness.core.trajectory import Trajectory
+from harness.solvers.reference.pendulum_rhs import compiled_rhs
 from harness.solvers.reference.driver import MIN_STEPS_PER_PERIOD, REFERENCE_RTOL, integrate_dop853
 from harness.systems.pendulum.equations import energy, linear_periods, reduced_rhs
 from harness.systems.pendulum.params import PendulumParams, PendulumState, natural_length_unit
@@ -107,9 +110,8 @@ def solve_chain_pendulum(
     scale = max(abs(force0), static_force, abs(state.v0), abs(state.phi0), abs(state.omega0))
     # The step cap counts steps per the shorter linearised period.
     max_step = min(linear_periods(chain, w)) / MIN_STEPS_PER_PERIOD
-    dense, nfev = integrate_dop853(
-        reduced_rhs(chain, w, rest_radius), y0, t_end, rtol=rtol, atol=rtol * scale, max_step=max_step
-    )
+    rhs = compiled_rhs(chain, w, rest_radius) or reduced_rhs(chain, w, rest_radius)
+    dense, nfev = integrate_dop853(rhs, y0, t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
     return PendulumReferenceSolution(
         chain=chain, w=w, rest_radius=rest_radius, t_end=t_end, nfev=nfev, _dense=dense, source=source
     )
