@@ -23,6 +23,8 @@ from harness.studies import oscillator_msm as study
 #: (b0 points, other-axis points, reference periods per waveform comparison).
 FIG3_POINTS = {True: 9, False: 31}
 FIG4_POINTS = {True: 25, False: 121}
+#: Values of lam at which Fig. 4 draws the closed forms (33) and (31): 0.46 % apart in lam.
+FIG4_CURVE_POINTS = 1001
 VALIDITY_GRID = {True: (6, 6, 5.0), False: (28, 28, 10.0)}
 #: Reference periods of the waveform comparison at the presets (as `harness run` does).
 PRESET_PERIODS = 10.0
@@ -162,27 +164,45 @@ def build_fig3(context: Context) -> Section:
 # --- Fig. 4 -------------------------------------------------------------------------------
 
 
-def _mark_folded(ax, lam: np.ndarray, folded: np.ndarray) -> None:
-    if folded.any():
-        ax.axvspan(lam[folded].min(), lam.max(), color=MASK_COLOUR, zorder=0)
+def _mark_fold(ax, fold_lam: float | None, lam_max: float) -> None:
+    if fold_lam is not None:
+        ax.axvspan(fold_lam, lam_max, color=MASK_COLOUR, zorder=0)
+        ax.axvline(fold_lam, color="tab:red", ls=":", lw=0.8)
+
+
+def _extremum_text(extremum: study.Extremum, fold_lam: float | None) -> str:
+    name = {study.Fig4Quantity.PERIOD: "T33", study.Fig4Quantity.AMPLITUDE: "A"}[extremum.quantity]
+    where = "" if fold_lam is None else f" (lam / fold lam = {extremum.lam / fold_lam:.3f})"
+    return f"{name} has a {extremum.kind.value}imum {extremum.value:.5g} at lam = {extremum.lam:.4g}{where}"
+
+
+def _extremum_numbers(extremum: study.Extremum) -> dict:
+    return {"quantity": extremum.quantity.value, "kind": extremum.kind.value, "lam": extremum.lam, "value": extremum.value}
 
 
 def build_fig4(context: Context) -> Section:
-    """Fig. 4: T and the MSM's amplitude A against lam, (33) against exact, the linear case dashed."""
+    """Fig. 4: T and the MSM's amplitude A against lam, (33) against exact, the linear case dashed,
+    the extrema and the fold root-solved (`study.fig4_extrema`)."""
     points = study.fig4_curve(points=FIG4_POINTS[context.quick], executor=context.executor)
     summary = study.curve_summary(points)
+    found = study.fig4_extrema()
+    fold_lam = found.fold_lam
     lam = np.array([point.spec.params.lam for point in points])
-    folded = np.array([point.folded for point in points])
     eq33 = np.array([point.eq33_period for point in points])
     exact = np.array([point.exact_period for point in points])
     errors = np.array([point.period_error for point in points])
     amplitude = np.array([point.msm_amplitude for point in points])
     b0 = study.FIG4_B0
+    # (33) and (31) are closed forms: drawn finely, so that the extrema lie on the drawn curves.
+    fine = np.geomspace(*study.FIG4_LAM_RANGE, FIG4_CURVE_POINTS)
+    beyond = np.zeros(fine.shape, dtype=bool) if fold_lam is None else fine >= fold_lam
+    curves = {quantity: np.array([quantity.at(float(value)) for value in fine]) for quantity in study.Fig4Quantity}
+    fine_eq33, fine_amplitude = curves[study.Fig4Quantity.PERIOD], curves[study.Fig4Quantity.AMPLITUDE]
 
     figure, axes = new_figure(1, 3, width=6.4, height=2.8)
     period_ax, error_ax, amplitude_ax = axes[:, 0]
-    period_ax.plot(lam, np.where(folded, np.nan, eq33), "-", color="tab:orange", label="MSM (33)")
-    period_ax.plot(lam, np.where(folded, eq33, np.nan), ":", color="tab:orange", lw=0.8, label="(33) beyond the fold")
+    period_ax.plot(fine, np.where(beyond, np.nan, fine_eq33), "-", color="tab:orange", label="MSM (33)")
+    period_ax.plot(fine, np.where(beyond, fine_eq33, np.nan), ":", color="tab:orange", lw=0.8, label="(33) beyond the fold")
     period_ax.plot(lam, exact, "-", color="black", lw=1.0, label="exact (quadrature)")
     period_ax.axhline(2.0 * math.pi, ls="--", color="0.3", label="linear, T = 2 pi")
     period_ax.set(ylabel="T", title=f"Fig. 4: alpha1 = {study.FIG4_ALPHA1:g}, alpha2 = {study.FIG4_ALPHA2:g}, b0 = {b0:g}, psi0 = 0")
@@ -190,39 +210,61 @@ def build_fig4(context: Context) -> Section:
     for level, style in zip(study.LEVELS, ("--", "-")):
         error_ax.axhline(level, ls=style, color="0.4", lw=0.8)
     error_ax.set(ylabel="|T33 - T| / T", yscale="log")
-    amplitude_ax.plot(lam, np.where(folded, np.nan, amplitude), color="tab:orange", label="A of (29)-(30)")
-    amplitude_ax.plot(lam, (1.0 + lam) * b0, "--", color="0.3", label="linear, A = (1 + lam) b0")
+    amplitude_ax.plot(fine, np.where(beyond, np.nan, fine_amplitude), color="tab:orange", label="A = z0 of (31)")
+    amplitude_ax.plot(fine, (1.0 + fine) * b0, "--", color="0.3", label="linear, A = (1 + lam) b0")
     amplitude_ax.set(ylabel="A", xlabel="lam")
+    extremum_axes = {study.Fig4Quantity.PERIOD: period_ax, study.Fig4Quantity.AMPLITUDE: amplitude_ax}
+    for extremum in found.extrema:
+        ax = extremum_axes[extremum.quantity]
+        ax.plot(extremum.lam, extremum.value, "o", color="tab:red", ms=4)
+        ax.annotate(
+            f"{extremum.kind.value} at lam = {extremum.lam:.4g}",
+            (extremum.lam, extremum.value),
+            textcoords="offset points",
+            xytext=(-4, -16),
+            ha="right",
+            fontsize="x-small",
+        )
     for ax in axes[:, 0]:
-        _mark_folded(ax, lam, folded)
+        _mark_fold(ax, fold_lam, float(fine[-1]))
         ax.set_xscale("log")
     period_ax.legend(handles=[*period_ax.get_legend_handles_labels()[0], MASK_PATCH], fontsize="x-small")
     amplitude_ax.legend(fontsize="x-small")
+    fold_caption = "" if fold_lam is None else f"; red dotted line: the fold, lam = {fold_lam:.4g}"
     caption = (
         "Fig. 4: the period against lam from (33) and exact, its relative error, and the MSM's amplitude A; "
-        "dashed: the linear case alpha1 = alpha2 = 0; grey: b0 beyond the fold of (31)-(32)"
+        "dashed: the linear case alpha1 = alpha2 = 0; grey: b0 beyond the fold of (31)-(32); red dots: the extrema, "
+        f"root-solved{fold_caption}"
     )
     figures = (save_figure(figure, context, "fig4.png", caption),)
 
-    def maximum(found: tuple[float, float] | None, what: str) -> str:
-        return f"no interior maximum of {what} on the grid" if found is None else f"{what} peaks at lam = {found[0]:.3g} ({found[1]:.4g})"
-
-    fold_text = (
-        f"b0 = {b0:g} lies beyond the fold of (31)-(32) from lam = {summary.first_folded_lam:.3g} on (fold at b = "
-        f"{summary.fold_there:.4g} there): {_pct(summary.masked_fraction)} of the lam grid is masked"
-        if math.isfinite(summary.first_folded_lam)
-        else f"b0 = {b0:g} lies below the fold of (31)-(32) at every lam of the grid"
+    lam_range = f"[{study.FIG4_LAM_RANGE[0]:g}, {study.FIG4_LAM_RANGE[1]:g}]"
+    if fold_lam is None:
+        fold_text = f"b0 = {b0:g} lies below the fold of (31)-(32) at every lam of {lam_range}"
+    else:
+        masked_from = f" (its points from lam = {summary.first_folded_lam:.3g} on)" if math.isfinite(summary.first_folded_lam) else ""
+        fold_text = (
+            f"b0 = {b0:g} reaches the fold of (31)-(32) at lam = {fold_lam:.4g} and lies beyond it above: "
+            f"{_pct(summary.masked_fraction)} of the lam grid{masked_from} is masked"
+        )
+    extrema_text = "; ".join(_extremum_text(extremum, fold_lam) for extremum in found.extrema) or "none"
+    beyond_text = (
+        "; ".join(_extremum_text(extremum, None) for extremum in found.beyond_fold)
+        + ": (33) and (31) give numbers there but the MSM has no motion, so these are not extrema of the curves"
+        if found.beyond_fold
+        else "none"
     )
     body = (
         f"The period and amplitude of Fig. 4 (alpha1 = {study.FIG4_ALPHA1:g}, alpha2 = {study.FIG4_ALPHA2:g}, b0 = "
-        f"{b0:g}, psi0 = 0) at {len(points)} values of lam, log-spaced over [{study.FIG4_LAM_RANGE[0]:g}, "
-        f"{study.FIG4_LAM_RANGE[1]:g}] (the paper gives no range).\n\n"
+        f"{b0:g}, psi0 = 0): the exact period by quadrature at {len(points)} values of lam, log-spaced over "
+        f"{lam_range} (the paper gives no range); (33) and A = z0 of (31) are closed forms, drawn at "
+        f"{FIG4_CURVE_POINTS} values over the same range.\n\n"
         f"- {fold_text}.\n"
+        f"- Extrema of the curves (zeros of dT33/dlam and dA/dlam by brentq, bracketed on {study.FIG4_SCAN} "
+        f"log-spaced lam; the fold likewise): {extrema_text}. Zeros beyond the fold: {beyond_text}.\n"
         f"- |T33 - T| / T reaches 1 % at lam = {_g(summary.crossings[0])} and 10 % at lam = {_g(summary.crossings[1])} "
-        f"(n/a: not reached below the fold); its largest value is {_pct(summary.max_error)} at lam = "
+        f"(n/a: not reached below the fold); its largest value on the grid is {_pct(summary.max_error)} at lam = "
         f"{summary.max_error_lam:.3g}.\n"
-        f"- {maximum(summary.eq33_maximum, 'T33')}; {maximum(summary.exact_maximum, 'the exact T')}; "
-        f"{maximum(summary.amplitude_maximum, 'A')}.\n"
         "- The amplitude A is the MSM's own curve, not a comparison: every source starts from the same state "
         f"(31)-(32) with v0 = 0, so each one's amplitude is that z0. The MSM's max |x| over a period differs from z0 by "
         f"at most {summary.amplitude_mismatch:.3g} (relative) on the unmasked grid.\n"
@@ -231,20 +273,21 @@ def build_fig4(context: Context) -> Section:
         "alpha1": study.FIG4_ALPHA1,
         "alpha2": study.FIG4_ALPHA2,
         "b0": b0,
+        "lam_range": list(study.FIG4_LAM_RANGE),
         "lam": lam.tolist(),
         "eq33_period": eq33.tolist(),
         "exact_period": exact.tolist(),
         "msm_amplitude": amplitude.tolist(),
-        "folded": folded.tolist(),
+        "folded": [point.folded for point in points],
         "first_folded_lam": summary.first_folded_lam,
         "fold_there": summary.fold_there,
         "masked_fraction": summary.masked_fraction,
+        "fold_lam": fold_lam,
+        "extrema": [_extremum_numbers(extremum) for extremum in found.extrema],
+        "beyond_fold": [_extremum_numbers(extremum) for extremum in found.beyond_fold],
         "max_error": summary.max_error,
         "max_error_lam": summary.max_error_lam,
         "error_crossings_lam": dict(zip((str(level) for level in study.LEVELS), summary.crossings)),
-        "eq33_maximum": summary.eq33_maximum,
-        "exact_maximum": summary.exact_maximum,
-        "amplitude_maximum": summary.amplitude_maximum,
         "amplitude_mismatch": summary.amplitude_mismatch,
     }
     return Section(key="fig4", title="Fig. 4: the period and amplitude against lam", body=body, figures=figures, numbers=numbers)

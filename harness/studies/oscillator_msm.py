@@ -15,7 +15,9 @@ compared. At each point (`solve_point`):
 
 The planes are Fig. 3 (alpha1, alpha2), Fig. 4 (lam) and two slices of (alpha, lam, b0) for
 the validity maps (`Slice`); `column_summary` and `improvement_summary` reduce a map to where
-each error crosses 1 % and 10 %, and how well C b0^4 predicts the error of (33).
+each error crosses 1 % and 10 %, and how well C b0^4 predicts the error of (33). Fig. 4's
+extrema and its fold in lam are root-solved on the closed forms (33) and (31) (`fig4_extrema`),
+not read off the grid.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import concurrent.futures
 import dataclasses
 import enum
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from scipy import optimize
@@ -220,15 +222,130 @@ def fig3_map(*, points: int, executor: concurrent.futures.Executor | None = None
     return _map("alpha1", alphas, "alpha2", alphas, spec, executor=executor, label="fig3")
 
 
+def _fig4_params(lam: float) -> OscillatorParams:
+    return OscillatorParams(lam=lam, alpha1=FIG4_ALPHA1, alpha2=FIG4_ALPHA2)
+
+
 def fig4_curve(*, points: int, executor: concurrent.futures.Executor | None = None) -> tuple[PointResult, ...]:
     """Fig. 4: T and A against lam, ``points`` values log-spaced over `FIG4_LAM_RANGE`."""
     if points < 2:
         raise ValueError(f"points must be >= 2, got {points!r}")
-    specs = [
-        PointSpec(OscillatorParams(lam=float(lam), alpha1=FIG4_ALPHA1, alpha2=FIG4_ALPHA2), FIG4_B0)
-        for lam in np.geomspace(*FIG4_LAM_RANGE, points)
-    ]
+    specs = [PointSpec(_fig4_params(float(lam)), FIG4_B0) for lam in np.geomspace(*FIG4_LAM_RANGE, points)]
     return tuple(sweep(solve_point, specs, executor=executor, label="fig4"))
+
+
+#: Log-spaced points over `FIG4_LAM_RANGE` on which the signs of dT/dlam, dA/dlam and of the
+#: fold's distance are scanned before each change is refined by `brentq`. (33) and (31) are
+#: rational in lam of low degree (dT33/dlam has the sign of alpha2 - alpha1 lam^2 (2 lam + 3),
+#: dz0/dlam is quadratic in lam): each derivative has one zero in lam > 0, so no two zeros lie
+#: within the scan's spacing of 0.23 % in lam, where they would cancel unseen.
+FIG4_SCAN = 2001
+#: Relative step h / lam of the central difference (f(lam + h) - f(lam - h)) / 2h by which the
+#: derivatives are taken. Its error h^2 |f'''| / 6 + eps |f| / h moves a located zero by that
+#: over |f''|: measured against the closed-form zeros (tests/test_fig4_extrema.py), 1.6e-9
+#: relative for T, whose f'' carries a factor b0^2, and 1.2e-11 for A. No step from 1e-6 to
+#: 1e-3 does better than 3e-10 for T (rounding below 1e-5, truncation above).
+FIG4_DIFFERENCE_STEP = 1e-5
+
+
+class Fig4Quantity(enum.Enum):
+    """A curve of Fig. 4 at alpha1 = `FIG4_ALPHA1`, alpha2 = `FIG4_ALPHA2`, b0 = `FIG4_B0`, psi0 = 0.
+
+    PERIOD: T of (33). AMPLITUDE: A = z0 of (31), which is x(0) of (29)-(30) and the MSM's
+    max |x| wherever theta = 0 is the largest |x| of the period (`CurveSummary`'s
+    ``amplitude_mismatch`` measures how far the sampled max |x| lies from it).
+    """
+
+    PERIOD = "T"
+    AMPLITUDE = "A"
+
+    def at(self, lam: float) -> float:
+        """The quantity at ``lam``."""
+        params = _fig4_params(lam)
+        if self is Fig4Quantity.PERIOD:
+            return msm.msm_period(params, FIG4_B0)
+        return msm.initial_state(params, AmplitudePhase(FIG4_B0, 0.0)).z0
+
+    def derivative(self, lam: float) -> float:
+        """d/dlam by a central difference of step `FIG4_DIFFERENCE_STEP` lam."""
+        h = FIG4_DIFFERENCE_STEP * lam
+        return (self.at(lam + h) - self.at(lam - h)) / (2.0 * h)
+
+
+class ExtremumKind(enum.Enum):
+    MAX = "max"
+    MIN = "min"
+
+
+@dataclasses.dataclass(frozen=True)
+class Extremum:
+    """Where d(quantity)/dlam = 0 along Fig. 4, and the quantity there."""
+
+    quantity: Fig4Quantity
+    kind: ExtremumKind
+    lam: float
+    value: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Fig4Extrema:
+    """The extrema of Fig. 4's curves and its fold, each located by a root solve (`fig4_extrema`).
+
+    Attributes
+    ----------
+    fold_lam : float or None
+        The smallest lam of `FIG4_LAM_RANGE` at which b0 reaches the fold of (31) along
+        psi0 = 0; beyond it the MSM has no state to start from and the curves are masked.
+        None if b0 lies below the fold over the whole range.
+    extrema : tuple of Extremum
+        The zeros of a derivative below ``fold_lam``, in increasing lam: the extrema of the curves.
+    beyond_fold : tuple of Extremum
+        The zeros at or beyond ``fold_lam``. (33) and (31) still give numbers there, but no
+        motion of the MSM does: these are not extrema of Fig. 4's curves.
+    """
+
+    fold_lam: float | None
+    extrema: tuple[Extremum, ...]
+    beyond_fold: tuple[Extremum, ...]
+
+
+def _sign_changes(function: Callable[[float], float], grid: np.ndarray) -> list[tuple[float, float]]:
+    """(zero, ``function`` at the grid point below it) for each sign change of ``function`` on
+    ``grid``, the zero refined by `brentq`."""
+    values = np.array([function(float(x)) for x in grid])
+    changes = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))
+    return [(float(optimize.brentq(function, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-13)), float(values[i])) for i in changes]
+
+
+def _fold_distance(lam: float) -> float:
+    """1 / b_fold^2 - 1 / b0^2 with b_fold of `msm.fold_of_first_equation`: >= 0 exactly where b0
+    is at or beyond the fold. Where (31) does not fold, 1 / b_fold^2 is taken as 0, its limit as
+    the fold recedes, so that the function is continuous in lam (b_fold itself jumps to infinity)."""
+    fold = msm.fold_of_first_equation(_fig4_params(lam))
+    return (0.0 if fold is None else fold[0] ** -2) - FIG4_B0**-2
+
+
+def fig4_extrema() -> Fig4Extrema:
+    """Fig. 4's extrema of T and A, and its fold in lam, by `brentq` over `FIG4_LAM_RANGE`.
+
+    Each sign change of `Fig4Quantity.derivative` on `FIG4_SCAN` log-spaced lam brackets a zero
+    (a maximum where the derivative falls through it). The fold is the first sign change of
+    `_fold_distance`, where b0 = b_fold of (31): the lam from which `msm.fold_amplitude`, and so
+    the report, masks the curve (tests/test_fig4_extrema.py checks that the two agree).
+    """
+    grid = np.geomspace(*FIG4_LAM_RANGE, FIG4_SCAN)
+    folds = _sign_changes(_fold_distance, grid)
+    fold_lam = folds[0][0] if folds else None
+    zeros = sorted(
+        (
+            Extremum(quantity, ExtremumKind.MAX if below > 0.0 else ExtremumKind.MIN, lam, quantity.at(lam))
+            for quantity in Fig4Quantity
+            for lam, below in _sign_changes(quantity.derivative, grid)
+        ),
+        key=lambda extremum: extremum.lam,
+    )
+    before = tuple(e for e in zeros if fold_lam is None or e.lam < fold_lam)
+    return Fig4Extrema(fold_lam, before, tuple(zeros[len(before) :]))
 
 
 class Slice(enum.Enum):
@@ -460,16 +577,6 @@ def improvement_summary(period_map: PeriodMap) -> ImprovementSummary:
     )
 
 
-def _interior_maximum(axis: Sequence[float], values: np.ndarray) -> tuple[float, float] | None:
-    """(axis, value) at the largest of ``values`` if it lies inside the grid, else None."""
-    if not np.isfinite(values).any():
-        return None
-    i = int(np.nanargmax(values))
-    if i == 0 or i == len(values) - 1 or not np.isfinite(values[[i - 1, i + 1]]).all():
-        return None
-    return float(axis[i]), float(values[i])
-
-
 @dataclasses.dataclass(frozen=True)
 class CurveSummary:
     """Fig. 4's curves against lam, reduced.
@@ -485,8 +592,6 @@ class CurveSummary:
         The largest |T_33 - T| / T and its lam.
     crossings : tuple of float
         The lam (`first_crossing`) where |T_33 - T| / T first reaches each of `LEVELS`.
-    eq33_maximum, exact_maximum, amplitude_maximum : tuple of float or None
-        (lam, value) of the interior maximum of T_33, T and A on the grid, if any.
     amplitude_mismatch : float
         max |A_msm / z0 - 1| over the unmasked lam: how far the MSM's own amplitude is from the
         shared initial displacement z0 of (31), the amplitude of every source.
@@ -498,9 +603,6 @@ class CurveSummary:
     max_error: float
     max_error_lam: float
     crossings: tuple[float, ...]
-    eq33_maximum: tuple[float, float] | None
-    exact_maximum: tuple[float, float] | None
-    amplitude_maximum: tuple[float, float] | None
     amplitude_mismatch: float
 
 
@@ -522,9 +624,6 @@ def curve_summary(points: Sequence[PointResult]) -> CurveSummary:
         max_error=float(abs(errors[i])),
         max_error_lam=float(lam[i]),
         crossings=tuple(first_crossing(lam, errors, level) for level in LEVELS),
-        eq33_maximum=_interior_maximum(lam, np.where(unmasked, [point.eq33_period for point in points], np.nan)),
-        exact_maximum=_interior_maximum(lam, exact_period),
-        amplitude_maximum=_interior_maximum(lam, np.where(unmasked, msm_amplitude, np.nan)),
         amplitude_mismatch=float(np.max(np.abs(msm_amplitude[unmasked] / np.array([p.amplitude for p in points])[unmasked] - 1.0))),
     )
 
