@@ -230,7 +230,10 @@ _INTERRUPTED_SWEEP = textwrap.dedent(
 
     def take(seconds):
         # stdout, which the command leaves empty until it succeeds: the test waits for this line.
-        print("took a point", flush=True)
+        # One write of the whole line: two workers print at once, and print() writes the text
+        # and its newline separately, so their lines could interleave ("took a pointtook a point").
+        sys.stdout.write("took a point\n")
+        sys.stdout.flush()
         time.sleep(seconds)
 
     def build(context):

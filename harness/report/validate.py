@@ -1,4 +1,5 @@
-"""``harness validate``: every section built in turn into one folder, then report.md and report.json.
+"""``harness validate``: every section built in turn into one folder, then report.md, report.html
+(the same Markdown rendered self-contained: `harness.report.html`) and report.json.
 
 The report is assembled in a hidden staging folder beside ``out`` and its files are moved into
 ``out`` only once every section, figure and snapshot is written: an error or Ctrl-C leaves
@@ -23,6 +24,7 @@ from typing import Any, TextIO
 
 from harness.core.version import __version__, library_versions
 from harness.outputs.files import require_writable_directory, write_atomically
+from harness.report.html import report_html
 from harness.report.section import Context, Goal, Section, Table
 from harness.core.validation import require_process_count
 from harness.studies.sweep import local_pool
@@ -197,7 +199,7 @@ def validate(
     builders: Sequence[Callable[[Context], Section]] | None = None,
     log: TextIO = sys.stderr,
 ) -> Report:
-    """Build every section into ``out`` and write ``report.md`` and ``report.json`` there.
+    """Build every section into ``out`` and write ``report.md``, ``report.html`` and ``report.json`` there.
 
     Parameters
     ----------
@@ -235,9 +237,11 @@ def validate(
             taken, note = (), "snapshots skipped: not asked for (--no-snapshots)"
         report = Report(out, tuple(sections), taken, note, time.perf_counter() - started)
         write_atomically(staging / "report.json", report_json(report, quick=quick).encode())
-        write_atomically(staging / "report.md", report_markdown(report, quick=quick).encode())
+        markdown = report_markdown(report, quick=quick)
+        write_atomically(staging / "report.md", markdown.encode())
+        write_atomically(staging / "report.html", report_html(markdown, folder=staging).encode())
         out.mkdir(parents=True, exist_ok=True)
         for file in sorted(staging.iterdir()):
             file.replace(out / file.name)
-    print(f"harness: report written to {out / 'report.md'} in {report.wall_seconds:.1f} s", file=log)
+    print(f"harness: report written to {out / 'report.md'} and report.html in {report.wall_seconds:.1f} s", file=log)
     return report
