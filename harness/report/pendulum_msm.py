@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from matplotlib.figure import Figure as MplFigure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
 
 from harness.report.figures import new_figure, save_figure
@@ -16,10 +17,12 @@ from harness.report.section import Context, Section, Table
 from harness.solvers.msm.pendulum import Variant
 from harness.studies import pendulum_msm as study
 
-#: Points along each curve of Figs. 7-8 (lam, w; Fig. 6's value and the resonance edge are
-#: added), and those that also run MuJoCo. A point costs 0.35 s on an idle core, 1.3 s at a load
-#: of 4 on the 2 cores (measured): quick mode runs 12 + 8 points.
-FIG7_8_RESOLUTION = {True: (1, 2, 1), False: (12, 16, 3)}
+#: Figs. 7-8: grid points of each formula curve (microseconds each, so dense in both modes), the
+#: reference's points along lam and along w (`fig7_8_study` adds Fig. 6's value and the resonance
+#: edge: 3 + 3 quick, 17 + 18 full), and the points of each curve that also run MuJoCo. A point
+#: costs 0.35 s on an idle core, 1.3 s at a load of 4 on the 2 cores, MuJoCo 0.5-1.1 s more
+#: (measured): quick mode runs 2 x (3 + 3) points, 4 with MuJoCo.
+FIG7_8_RESOLUTION = {True: (81, 2, 1, 1), False: (81, 16, 16, 3)}
 #: Points of the validity map (w, amplitude scale; Fig. 6's point added), and its variant.
 VALIDITY_RESOLUTION = {True: (2, 1), False: (12, 7)}
 VALIDITY_VARIANT = Variant.PRINTED
@@ -68,79 +71,99 @@ def _mark_resonance(axis) -> None:
     axis.axvline(0.5, color="grey", lw=0.8, ls=":", label="4 w^2 = 1")
 
 
-def _draw_curves(curves: study.Curves, context: Context):
+#: Figs. 7 and 8 by the axis they vary: the figure's number and the parameter it fixes.
+FIGURES = {"lam": (7, f"w = {study.FIG7_W:g}"), "w": (8, f"lam = {study.FIG8_LAM:g}")}
+
+
+def _broken_at_resonance(axis_name: str, x: np.ndarray, *ys: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``x`` and ``ys`` with a NaN point inserted at 2 w = 1 along w, so that no line is drawn
+    across the band where (41)-(43) are refused; along lam unchanged."""
+    if axis_name != "w":
+        return (x, *ys)
+    at = int(np.searchsorted(x, study.RESONANCE_W))
+    return (np.insert(x, at, study.RESONANCE_W), *(np.insert(y, at, np.nan) for y in ys))
+
+
+def _style_axis(ax, axis_name: str) -> None:
+    if axis_name == "lam":
+        _log_lam(ax)
+    else:
+        _mark_resonance(ax)
+
+
+def _draw_periods(ax, curve: study.Curve, motion: str) -> None:
+    """One panel: T_``motion`` of (41)-(43), the reference from each variant's start, MuJoCo."""
+    ax.plot(curve.formula_x, curve.formula[motion], "k--", lw=1.2, label="(41)-(43), both variants")
+    for variant in Variant:
+        x, reference, uncertainty = _broken_at_resonance(
+            curve.axis, curve.x(variant), curve.reference(variant, motion), curve.uncertainty(variant, motion)
+        )
+        ax.errorbar(
+            x,
+            reference,
+            yerr=uncertainty,
+            fmt="o-",
+            ms=3,
+            lw=0.8,
+            color=COLOURS[variant],
+            label=f"reference from the {variant.value} start",
+        )
+        with_mujoco = [r for r in curve.points[variant] if r.mujoco is not None]
+        ax.plot(
+            [getattr(r.point, curve.axis) for r in with_mujoco],
+            [r.mujoco[motion].value for r in with_mujoco],
+            "x",
+            ms=8,
+            color=COLOURS[variant],
+            label=f"MuJoCo ({variant.value} start)",
+        )
+    number, fixed = FIGURES[curve.axis]
+    _style_axis(ax, curve.axis)
+    ax.set(xlabel=curve.axis, ylabel="period (tau)", title=f"Fig. {number} ({fixed}): {MOTIONS[motion]}")
+    ax.legend(fontsize="x-small")
+
+
+def _draw_errors(ax, curve: study.Curve) -> None:
+    """One panel: |formula - reference| / reference of T_z and T_phi per variant, with the reference's uncertainty."""
+    for variant in Variant:
+        results = curve.points[variant]
+        for motion, fmt in (("z", "o-"), ("phi", "s--")):
+            x, error, uncertainty = _broken_at_resonance(
+                curve.axis,
+                curve.x(variant),
+                np.array([r.period_errors[motion] for r in results]),
+                np.array([r.relative_uncertainties[motion] for r in results]),
+            )
+            ax.errorbar(
+                x, error, yerr=uncertainty, fmt=fmt, ms=3, color=COLOURS[variant], label=f"T_{motion}, {variant.value}"
+            )
+    number, fixed = FIGURES[curve.axis]
+    ax.set(
+        xlabel=curve.axis,
+        ylabel="|formula - reference| / reference",
+        yscale="log",
+        title=f"Fig. {number} ({fixed}): period error",
+    )
+    _style_axis(ax, curve.axis)
+    for level in study.LEVELS:
+        ax.axhline(level, color="grey", lw=0.6, ls="--")
+    ax.legend(fontsize="x-small")
+
+
+def _draw_curves(curves: study.Curves) -> tuple[MplFigure, MplFigure]:
+    """Figs. 7 and 8 as two matplotlib figures, not yet saved: the periods (rows Fig. 7, Fig. 8;
+    columns T_z, T_phi) and the period errors (Fig. 7, Fig. 8)."""
     figure, axes = new_figure(2, 2, width=5.6, height=3.6)
     errors_figure, error_axes = new_figure(2, 1, width=5.6, height=3.6)
-    for row, (axis_name, label) in enumerate((("lam", "lam"), ("w", "w"))):
-        by_variant = getattr(curves, axis_name)
+    for row, curve in enumerate((curves.lam, curves.w)):
         for column, motion in enumerate(MOTIONS):
-            ax = axes[row][column]
-            formula_drawn = False
-            for variant, results in by_variant.items():
-                x = [getattr(r.point, axis_name) for r in results]
-                if not formula_drawn:
-                    ax.plot(x, [r.formula[motion] for r in results], "k--", lw=1.2, label="(41)-(43), both variants")
-                    formula_drawn = True
-                ax.errorbar(
-                    x,
-                    [r.reference[motion].value for r in results],
-                    yerr=[r.reference[motion].uncertainty for r in results],
-                    fmt="o-",
-                    ms=3,
-                    lw=0.8,
-                    color=COLOURS[variant],
-                    label=f"reference from the {variant.value} start",
-                )
-                with_mujoco = [r for r in results if r.mujoco is not None]
-                ax.plot(
-                    [getattr(r.point, axis_name) for r in with_mujoco],
-                    [r.mujoco[motion].value for r in with_mujoco],
-                    "x",
-                    ms=8,
-                    color=COLOURS[variant],
-                    label=f"MuJoCo ({variant.value} start)",
-                )
-                if column == 0:
-                    for motion, fmt in (("z", "o-"), ("phi", "s--")):
-                        error_axes[0][row].errorbar(
-                            x,
-                            [r.period_errors[motion] for r in results],
-                            yerr=[r.relative_uncertainties[motion] for r in results],
-                            fmt=fmt,
-                            ms=3,
-                            color=COLOURS[variant],
-                            label=f"T_{motion}, {variant.value}",
-                        )
-            if axis_name == "lam":
-                _log_lam(ax)
-            else:
-                _mark_resonance(ax)
-            ax.set(xlabel=label, ylabel="period (tau)", title=f"Fig. {7 if axis_name == 'lam' else 8}: {MOTIONS[motion]}")
-            ax.legend(fontsize="x-small")
-        eax = error_axes[0][row]
-        eax.set(xlabel=label, ylabel="|formula - reference| / reference", yscale="log", title=f"Fig. {7 + row}: period error")
-        if axis_name == "lam":
-            _log_lam(eax)
-        else:
-            _mark_resonance(eax)
-        for level in study.LEVELS:
-            eax.axhline(level, color="grey", lw=0.6, ls="--")
-        eax.legend(fontsize="x-small")
-    periods = save_figure(
-        figure,
-        context,
-        "fig7_8_periods.png",
-        "Figs. 7 and 8: T_z and T_phi of (41)-(43) (dashed, the same for both variants) against the reference "
-        "run from each variant's start (error bars: the estimator's uncertainty) and MuJoCo (x); "
-        "grey: the band where (41)-(43) are refused around 4 w^2 = 1",
-    )
-    errors = save_figure(
-        errors_figure,
-        context,
-        "fig7_8_errors.png",
-        "Figs. 7 and 8: relative period error of (41)-(43) against the reference, with the reference's uncertainty",
-    )
-    return periods, errors
+            _draw_periods(axes[row][column], curve, motion)
+        _draw_errors(error_axes[0][row], curve)
+    fixed = f"alpha1 = {study.ALPHA1:g}, alpha2 = {study.ALPHA2:g}, a10 = {study.A10:g}, a20 = {study.A20:g}"
+    suptitle = f"Fig. 7 at {FIGURES['lam'][1]}, Fig. 8 at {FIGURES['w'][1]}; {fixed}"
+    figure.suptitle(suptitle)
+    errors_figure.suptitle(suptitle)
+    return figure, errors_figure
 
 
 def _nearest(results, axis_name: str, value: float) -> study.PointResult:
@@ -149,26 +172,64 @@ def _nearest(results, axis_name: str, value: float) -> study.PointResult:
 
 def build_fig7_8(context: Context) -> Section:
     """Figs. 7 and 8: the periods against lam and against w, both variants, with MuJoCo on a subset."""
-    lam_count, w_count, mujoco_points = FIG7_8_RESOLUTION[context.quick]
+    formula_count, lam_count, w_count, mujoco_points = FIG7_8_RESOLUTION[context.quick]
     curves = study.fig7_8_study(
-        lam_count=lam_count, w_count=w_count, mujoco_points=mujoco_points, executor=context.executor
+        formula_count=formula_count,
+        lam_count=lam_count,
+        w_count=w_count,
+        mujoco_points=mujoco_points,
+        executor=context.executor,
     )
-    figures = _draw_curves(curves, context)
+    periods_figure, errors_figure = _draw_curves(curves)
+    figures = (
+        save_figure(
+            periods_figure,
+            context,
+            "fig7_8_periods.png",
+            "Figs. 7 and 8: T_z and T_phi of (41)-(43) (dashed, the same for both variants) against the reference "
+            "run from each variant's start (error bars: the estimator's uncertainty) and MuJoCo (x); "
+            "grey: the band where (41)-(43) are refused around 4 w^2 = 1, dotted: 2 w = 1",
+        ),
+        save_figure(
+            errors_figure,
+            context,
+            "fig7_8_errors.png",
+            "Figs. 7 and 8: relative period error of (41)-(43) against the reference, with the reference's uncertainty",
+        ),
+    )
+    grid = {
+        "formula_lam_points": int(curves.lam.formula_x.size),
+        "formula_w_points": int(curves.w.formula_x.size),
+        "formula_w_refused": int(np.count_nonzero(np.isnan(curves.w.formula["z"]))),
+        "reference_lam_points": len(curves.lam.points[Variant.PRINTED]),
+        "reference_w_points": len(curves.w.points[Variant.PRINTED]),
+    }
     numbers: dict = {
         "w_fig7": study.FIG7_W,
         "lam_fig8": study.FIG8_LAM,
         "amplitudes": {"a10": study.A10, "a20": study.A20},
         "periods_per_run": study.PERIODS,
         "resonance_band_w": list(study.RESONANCE_BAND),
-        "lam_curve": {v.value: [_point_numbers(r) for r in rs] for v, rs in curves.lam.items()},
-        "w_curve": {v.value: [_point_numbers(r) for r in rs] for v, rs in curves.w.items()},
+        "grid": grid,
+        # One formula curve per axis: 2 pi / (Gamma1 + Gamma2) and 2 pi / (Gamma5 + Gamma6) take no
+        # variant; NaN (null) where (41)-(43) are refused.
+        "formula_curve": {
+            curve.axis: {
+                curve.axis: curve.formula_x.tolist(),
+                **{m: [_number(v) for v in curve.formula[m]] for m in MOTIONS},
+                "variants": [v.value for v in Variant],
+            }
+            for curve in (curves.lam, curves.w)
+        },
+        "lam_curve": {v.value: [_point_numbers(r) for r in rs] for v, rs in curves.lam.points.items()},
+        "w_curve": {v.value: [_point_numbers(r) for r in rs] for v, rs in curves.w.points.items()},
     }
     rows, summary = [], {}
     for variant in Variant:
-        fig6 = _nearest(curves.w[variant], "w", study.FIG7_W)
-        edge = min(curves.w[variant], key=lambda r: abs(4.0 * r.point.w**2 - 1.0))
-        worst_lam = max(curves.lam[variant], key=lambda r: max(r.period_errors.values()))
-        worst_w = max(curves.w[variant], key=lambda r: max(r.period_errors.values()))
+        fig6 = _nearest(curves.w.points[variant], "w", study.FIG7_W)
+        edge = min(curves.w.points[variant], key=lambda r: abs(4.0 * r.point.w**2 - 1.0))
+        worst_lam = max(curves.lam.points[variant], key=lambda r: max(r.period_errors.values()))
+        worst_w = max(curves.w.points[variant], key=lambda r: max(r.period_errors.values()))
         summary[variant.value] = {
             "fig6_period_error": dict(fig6.period_errors),
             "fig6_uncertainty": dict(fig6.relative_uncertainties),
@@ -194,8 +255,8 @@ def build_fig7_8(context: Context) -> Section:
     numbers["summary"] = summary
     mujoco_gaps = [
         abs(r.mujoco[m].value - r.reference[m].value) / r.reference[m].value
-        for by in (curves.lam, curves.w)
-        for rs in by.values()
+        for curve in (curves.lam, curves.w)
+        for rs in curve.points.values()
         for r in rs
         if r.mujoco is not None
         for m in ("z", "phi")
@@ -222,7 +283,11 @@ def build_fig7_8(context: Context) -> Section:
         "fundamentals fitted to z and phi with their combination lines), with the estimator's uncertainty; MuJoCo "
         f"(mu = 1e-4, RK4) ran on {numbers['mujoco_runs']} of the points and differs from the reference by at most "
         f"{numbers['mujoco_largest_relative_gap']:.2g} relative. (41)-(43) are refused within |4 w^2 - 1| < "
-        f"{study.RESONANCE_MARGIN:g} (w in [{study.RESONANCE_BAND[0]:.4g}, {study.RESONANCE_BAND[1]:.4g}]).\n\n"
+        f"{study.RESONANCE_MARGIN:g} (w in [{study.RESONANCE_BAND[0]:.4g}, {study.RESONANCE_BAND[1]:.4g}]), where "
+        "the curves break. The grid: the formula at "
+        f"{grid['formula_lam_points']} lam and {grid['formula_w_points']} w values ({grid['formula_w_refused']} of "
+        "them refused, left blank), the reference (per variant) at "
+        f"{grid['reference_lam_points']} lam and {grid['reference_w_points']} w values.\n\n"
         + table.markdown()
     )
     return Section(

@@ -128,11 +128,17 @@ class PointResult:
         return self.reference["z"].resolved
 
 
+def formula_periods(params: PendulumParams, amplitudes: PendulumAmplitudes) -> dict[str, float]:
+    """{"z": T_z, "phi": T_phi} of (41)-(43): 2 pi / (Gamma1 + Gamma2) and 2 pi / (Gamma5 + Gamma6)
+    (`Gammas.of`), the same for both variants."""
+    gammas = Gammas.of(params, amplitudes.a10, amplitudes.a20)
+    return {"z": 2.0 * math.pi / gammas.longitudinal, "phi": 2.0 * math.pi / gammas.swing}
+
+
 def solve_point(point: PendulumPoint) -> PointResult:
     """The formula, the reference (and MuJoCo) at ``point`` (module docstring); picklable."""
     params, amplitudes = point.params, point.amplitudes
-    gammas = Gammas.of(params, amplitudes.a10, amplitudes.a20)
-    formula = {"z": 2.0 * math.pi / gammas.longitudinal, "phi": 2.0 * math.pi / gammas.swing}
+    formula = formula_periods(params, amplitudes)
     try:
         state = initial_state(params, amplitudes, point.variant)
         if not 1.0 + state.z0 > 0.0:
@@ -192,12 +198,53 @@ def scale_axis(count: int) -> np.ndarray:
     return np.unique(np.array([*np.geomspace(*SCALE_RANGE, count), 1.0]))
 
 
+#: The internal resonance 2 w = 1 (4 w^2 = 1), the middle of `RESONANCE_BAND`.
+RESONANCE_W = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class Curve:
+    """One of Figs. 7 and 8: the periods along ``axis``, the other parameter fixed.
+
+    Attributes
+    ----------
+    axis : str
+        The `PendulumPoint` field that varies: "lam" (Fig. 7, at w = `FIG7_W`) or "w" (Fig. 8,
+        at lam = `FIG8_LAM`).
+    formula_x : np.ndarray
+        Where the formula is evaluated, increasing: a dense grid, every point's value and, along
+        w, `RESONANCE_W` itself (so that the curve has a gap there whatever the grid).
+    formula : dict
+        {"z": T_z, "phi": T_phi} of (41)-(43) at ``formula_x`` (`formula_periods`, the same for
+        both variants); NaN where they are refused (`resonance_excluded`).
+    points : dict
+        Per variant, the solved points in increasing ``axis``, each run from the variant's start.
+    """
+
+    axis: str
+    formula_x: np.ndarray
+    formula: dict[str, np.ndarray]
+    points: dict[Variant, tuple[PointResult, ...]]
+
+    def x(self, variant: Variant) -> np.ndarray:
+        """The values of ``axis`` at the variant's points."""
+        return np.array([getattr(r.point, self.axis) for r in self.points[variant]])
+
+    def reference(self, variant: Variant, motion: str) -> np.ndarray:
+        """The reference's period of ``motion`` ("z" or "phi") at the variant's points."""
+        return np.array([r.reference[motion].value for r in self.points[variant]])
+
+    def uncertainty(self, variant: Variant, motion: str) -> np.ndarray:
+        """The estimator's uncertainty of `reference`, absolute."""
+        return np.array([r.reference[motion].uncertainty for r in self.points[variant]])
+
+
 @dataclasses.dataclass(frozen=True)
 class Curves:
-    """Figs. 7 and 8: per variant, the points along lam (w = `FIG7_W`) and along w (lam = `FIG8_LAM`)."""
+    """Figs. 7 and 8: the periods along lam (w = `FIG7_W`) and along w (lam = `FIG8_LAM`)."""
 
-    lam: dict[Variant, tuple[PointResult, ...]]
-    w: dict[Variant, tuple[PointResult, ...]]
+    lam: Curve
+    w: Curve
 
 
 def _mujoco_subset(count: int, every: int) -> list[bool]:
@@ -206,34 +253,78 @@ def _mujoco_subset(count: int, every: int) -> list[bool]:
     return [i in chosen for i in range(count)]
 
 
+def _fig7_lams(values: np.ndarray) -> np.ndarray:
+    """The lam of ``values`` at which w = `FIG7_W` leaves the natural length positive."""
+    return np.array([lam for lam in values if FIG7_W < swing_frequency_bound(lam, ALPHA1, ALPHA2)])
+
+
+def fig7_8_axes(lam_count: int, w_count: int) -> tuple[np.ndarray, np.ndarray]:
+    """The reference's lam (`lam_axis`, at w = `FIG7_W`) and w (`w_axis`) of Figs. 7 and 8."""
+    return _fig7_lams(lam_axis(lam_count)), w_axis(w_count)
+
+
+def formula_curve(axis: str, values: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(41)-(43)'s T_z and T_phi along ``axis`` ("lam" at w = `FIG7_W`, "w" at lam = `FIG8_LAM`)
+    at ``values`` (sorted, duplicates dropped), NaN where they are refused (`resonance_excluded`)."""
+    if axis not in ("lam", "w"):
+        raise ValueError(f"axis must be 'lam' or 'w', got {axis!r}")
+    x = np.unique(np.asarray(values, dtype=float))
+    amplitudes = PendulumAmplitudes(A10, A20)
+    periods: dict[str, list[float]] = {"z": [], "phi": []}
+    for value in x:
+        lam, w = (float(value), FIG7_W) if axis == "lam" else (FIG8_LAM, float(value))
+        if resonance_excluded(w):
+            at = dict.fromkeys(periods, math.nan)
+        else:
+            at = formula_periods(PendulumParams(lam=lam, alpha1=ALPHA1, alpha2=ALPHA2, w=w), amplitudes)
+        for motion, period in at.items():
+            periods[motion].append(period)
+    return x, {motion: np.array(p) for motion, p in periods.items()}
+
+
 def fig7_8_study(
-    *, lam_count: int, w_count: int, mujoco_points: int, executor: concurrent.futures.Executor | None = None
+    *,
+    formula_count: int,
+    lam_count: int,
+    w_count: int,
+    mujoco_points: int,
+    executor: concurrent.futures.Executor | None = None,
 ) -> Curves:
-    """The periods along lam and along w for both variants (`solve_point` on ``executor``).
+    """The periods along lam and along w: the formula densely, both variants' points by
+    `solve_point` on ``executor``.
 
     Parameters
     ----------
+    formula_count : int
+        Grid points of each formula curve over `LAM_RANGE` (log) and `W_RANGE`; the points'
+        values and, along w, `RESONANCE_W` are added (`Curve.formula_x`).
     lam_count, w_count : int
         Points along each curve (`lam_axis`, `w_axis`; each adds Fig. 6's value).
     mujoco_points : int
         Points of each curve that also run MuJoCo.
     """
-    lams = [lam for lam in lam_axis(lam_count) if FIG7_W < swing_frequency_bound(lam, ALPHA1, ALPHA2)]
-    ws = w_axis(w_count)
-    curves: dict[str, dict[Variant, list[PendulumPoint]]] = {"lam": {}, "w": {}}
+    if formula_count < 2:
+        raise ValueError(f"formula_count must be >= 2, got {formula_count!r}")
+    lams, ws = fig7_8_axes(lam_count, w_count)
+    along: dict[str, dict[Variant, list[PendulumPoint]]] = {"lam": {}, "w": {}}
     for variant in Variant:
-        curves["lam"][variant] = [
+        along["lam"][variant] = [
             PendulumPoint(float(lam), FIG7_W, A10, A20, variant, mujoco)
-            for lam, mujoco in zip(lams, _mujoco_subset(len(lams), mujoco_points))
+            for lam, mujoco in zip(lams, _mujoco_subset(lams.size, mujoco_points))
         ]
-        curves["w"][variant] = [
+        along["w"][variant] = [
             PendulumPoint(FIG8_LAM, float(w), A10, A20, variant, mujoco)
             for w, mujoco in zip(ws, _mujoco_subset(ws.size, mujoco_points))
         ]
-    points = [p for axis in curves.values() for along in axis.values() for p in along]
+    points = [p for by in along.values() for of_variant in by.values() for p in of_variant]
     results = iter(sweep(solve_point, points, executor=executor, label="Figs. 7-8"))
-    solved = {axis: {v: tuple(next(results) for _ in along) for v, along in by.items()} for axis, by in curves.items()}
-    return Curves(lam=solved["lam"], w=solved["w"])
+    solved = {axis: {v: tuple(next(results) for _ in ps) for v, ps in by.items()} for axis, by in along.items()}
+    grids = {
+        "lam": np.concatenate([_fig7_lams(np.geomspace(*LAM_RANGE, formula_count)), lams]),
+        "w": np.concatenate([np.linspace(*W_RANGE, formula_count), ws, [RESONANCE_W]]),
+    }
+    curves = {axis: Curve(axis, *formula_curve(axis, grids[axis]), solved[axis]) for axis in along}
+    return Curves(lam=curves["lam"], w=curves["w"])
 
 
 @dataclasses.dataclass(frozen=True)
