@@ -2,7 +2,11 @@
 
 The numbers come from `harness.studies.oscillator_msm`; this module draws them and formats
 them into Markdown. Every map masks the points where b0 lies at or beyond the fold of
-(31)-(32) (`harness.solvers.msm.oscillator.fold_amplitude`), drawn grey.
+(31)-(32) (`harness.solvers.msm.oscillator.fold_amplitude`), drawn grey. Period errors are
+signed, (T - T_exact) / T_exact, and drawn on a diverging scale centred at 0 (where the error
+changes sign is what makes a "< 1 %" band); the waveform-only error is a max |difference|,
+unsigned, and drawn on a sequential scale. On a quick grid the maps are indicative: no
+contours, and no area inside them quoted.
 """
 
 from __future__ import annotations
@@ -11,7 +15,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from matplotlib.colors import ListedColormap, LogNorm
+from matplotlib.collections import QuadMesh
+from matplotlib.colors import ListedColormap, LogNorm, SymLogNorm
 from matplotlib.patches import Patch
 
 from harness.report.figures import new_figure, save_figure
@@ -30,18 +35,26 @@ VALIDITY_GRID = {True: (6, 6, 5.0), False: (28, 28, 10.0)}
 PRESET_PERIODS = 10.0
 #: The presets whose MSM errors the validity section states.
 PRESETS = ("fig2a", "fig2b")
-#: Floor of the drawn log colour scales of the validity maps: errors below it are drawn at it
-#: (round-off of the quadrature is ~1e-14; nothing below 1e-10 matters for validity).
+#: Floor of the drawn log colour scales of the validity maps: the signed scale is linear within
+#: +-floor, the unsigned one draws errors below it at it (round-off of the quadrature is ~1e-14;
+#: nothing below 1e-10 matters for validity).
 COLOUR_FLOOR = 1e-10
 #: Fig. 3's floor: its errors lie within a few decades of 1 % except along the line C = 0
 #: where (33) turns from short to long, which a 1e-10 floor would stretch the scale for.
 FIG3_COLOUR_FLOOR = 1e-5
+#: Colour maps: signed errors diverge from white at 0 (red: the period long, blue: short);
+#: unsigned ones are sequential.
+SIGNED_CMAP = "RdBu_r"
+UNSIGNED_CMAP = "viridis"
+#: Line style of the contours at each of `study.LEVELS`, of either sign: 1 % dashed, 10 % solid.
+LEVEL_STYLES = dict(zip(study.LEVELS, ("--", "-")))
 #: Significant digits of the grids stored in report.json (keeps the file small; the quoted
 #: numbers are stored in full).
 GRID_DIGITS = 4
 MASK_COLOUR = "0.8"
 MASK_PATCH = Patch(facecolor=MASK_COLOUR, label="beyond the fold of (31)-(32): masked")
-UNDEFINED_COLOUR = "tab:red"
+#: Off the diverging map (whose red means "long") and off the grey of the mask.
+UNDEFINED_COLOUR = "gold"
 UNDEFINED_PATCH = Patch(facecolor=UNDEFINED_COLOUR, label="1 + C b0^4 <= 0: no corrected period")
 
 
@@ -64,41 +77,81 @@ def _levels_text() -> str:
     return " and ".join(_pct(level) for level in study.LEVELS)
 
 
-def _error_numbers(summary: study.ErrorSummary) -> dict:
+def _signed_levels() -> tuple[float, ...]:
+    """`study.LEVELS` of both signs, ascending: the contours of a signed map."""
+    return tuple(sorted(sign * level for level in study.LEVELS for sign in (-1.0, 1.0)))
+
+
+def _signed_levels_text() -> str:
+    return ", ".join(f"{100 * level:+g} %" for level in _signed_levels())
+
+
+def _indicative(shape: str) -> str:
+    return f"indicative (quick grid {shape})"
+
+
+def _quick_note(shape: str, full_shape: str) -> str:
+    """What a quick grid leaves out, for report.json's ``indicative``."""
+    return f"{_indicative(shape)}: no contours and no areas inside them (within: null); the full run has {full_shape}"
+
+
+def _error_numbers(summary: study.ErrorSummary, *, areas: bool) -> dict:
     return {
         "median": summary.median,
         "max": summary.max,
         "max_at": list(summary.max_at),
-        "within": dict(zip((str(level) for level in study.LEVELS), summary.within)),
+        # On a quick grid the area inside a contour is a count of a few cells: not stated.
+        "within": dict(zip((str(level) for level in study.LEVELS), summary.within)) if areas else None,
         "negative_fraction": summary.negative_fraction,
     }
 
 
-def _error_map(axes, period_map: study.PeriodMap, values: np.ndarray, title: str, *, log_axes: bool, floor: float):
-    """|values| with a log colour scale over [floor, 1], the `LEVELS` contours and the mask."""
+def _error_map(
+    axes, period_map: study.PeriodMap, values: np.ndarray, *, signed: bool, floor: float, contours: bool
+) -> QuadMesh:
+    """One error field of ``period_map`` with the mask, on the colour scale of its kind.
+
+    Signed: the values as they are, on a symmetric log scale over [-1, 1] (linear within
+    +-floor), contours at -+`study.LEVELS`. Unsigned: |values| on a log scale over [floor, 1]
+    (below floor drawn at it), contours at `study.LEVELS`. ``contours`` False draws none.
+    """
     x, y = np.array(period_map.x), np.array(period_map.y)
-    shown = np.ma.masked_invalid(np.clip(np.abs(values), floor, 1.0))
+    if signed:
+        shown = np.ma.masked_invalid(values)
+        norm, cmap, levels, line = SymLogNorm(floor, vmin=-1.0, vmax=1.0, base=10), SIGNED_CMAP, _signed_levels(), "k"
+    else:
+        shown = np.ma.masked_invalid(np.clip(np.abs(values), floor, 1.0))
+        norm, cmap, levels, line = LogNorm(floor, 1.0), UNSIGNED_CMAP, study.LEVELS, "white"
     axes.set_facecolor(MASK_COLOUR)
-    mesh = axes.pcolormesh(x, y, shown, norm=LogNorm(floor, 1.0), cmap="viridis", shading="nearest")
+    mesh = axes.pcolormesh(x, y, shown, norm=norm, cmap=cmap, shading="nearest")
     # Points that are not masked but have no value (the corrected period where 1 + C b0^4 <= 0).
     undefined = ~period_map.folded & ~np.isfinite(values)
     if undefined.any():
         cells = np.ma.masked_where(~undefined, np.ones(values.shape))
         axes.pcolormesh(x, y, cells, cmap=ListedColormap([UNDEFINED_COLOUR]), shading="nearest")
-    if np.count_nonzero(~shown.mask) >= 4:
-        contours = axes.contour(x, y, shown, levels=study.LEVELS, colors="white", linestyles=("--", "-"), linewidths=1.2)
-        axes.clabel(contours, fmt=lambda level: f"{100 * level:g} %", fontsize="small")
-    if log_axes:
-        axes.set(xscale="log", yscale="log")
-    axes.set(xlabel=period_map.x_name, ylabel=period_map.y_name, title=title)
+    if contours and np.count_nonzero(~np.ma.getmaskarray(shown)) >= 4:
+        drawn = axes.contour(
+            x, y, shown, levels=levels, colors=line, linestyles=[LEVEL_STYLES[abs(level)] for level in levels], linewidths=1.2
+        )
+        axes.clabel(drawn, fmt=lambda level: f"{100 * level:{'+' if signed else ''}g} %", fontsize="small")
     return mesh
+
+
+def _signed_colorbar(figure, mesh: QuadMesh, axes, label: str) -> None:
+    """The colour bar of a signed map, ticked at 0 and at about five decades of either sign."""
+    norm = mesh.norm
+    decades = round(math.log10(norm.vmax / norm.linthresh))
+    step = max(1, decades // 5)
+    ticks = [norm.vmax * 10.0 ** -k for k in range(0, decades + 1, step)]
+    bar = figure.colorbar(mesh, ax=axes, label=label, extend="both")
+    bar.set_ticks(sorted([0.0, *ticks, *(-tick for tick in ticks)]))
 
 
 # --- Fig. 3 -------------------------------------------------------------------------------
 
 
 def build_fig3(context: Context) -> Section:
-    """Fig. 3: T against (alpha1, alpha2) from (33) and by quadrature, with their relative error."""
+    """Fig. 3: T against (alpha1, alpha2) from (33) and by quadrature, with their signed relative error."""
     period_map = study.fig3_map(points=FIG3_POINTS[context.quick], executor=context.executor)
     summary = study.error_summary(period_map, "period_error")
     masked = float(np.mean(period_map.folded))
@@ -107,6 +160,9 @@ def build_fig3(context: Context) -> Section:
     # Where the masked region lies, as the corner of the plane that holds it.
     masked_corner = [float(x[cols].min()), float(y[rows].max())] if rows.size else None
     eq33, exact = period_map.field("eq33_period"), period_map.field("exact_period")
+    n = len(period_map.x)
+    shape, full = f"{n} x {n}", FIG3_POINTS[False]
+    full_shape = f"{full} x {full}"
 
     figure, axes = new_figure(3, 1, width=4.6, height=4.0)
     limits = (np.nanmin([eq33.min(), np.nanmin(exact)]), np.nanmax([eq33.max(), np.nanmax(exact)]))
@@ -117,41 +173,62 @@ def build_fig3(context: Context) -> Section:
     figure.colorbar(mesh, ax=axes[0, :2], label="T")
     # (33) is a formula in b0 and exists everywhere; only the comparison needs the MSM's state.
     axes[0, 0].contour(x, y, period_map.folded.astype(float), levels=[0.5], colors="red", linewidths=1.0)
-    mesh = _error_map(axes[0, 2], period_map, period_map.field("period_error"), "|T33 - T| / T", log_axes=False, floor=FIG3_COLOUR_FLOOR)
-    figure.colorbar(mesh, ax=axes[0, 2], label="relative error", extend="min")
+    mesh = _error_map(
+        axes[0, 2], period_map, period_map.field("period_error"), signed=True, floor=FIG3_COLOUR_FLOOR, contours=not context.quick
+    )
+    axes[0, 2].set(xlabel="alpha1", ylabel="alpha2", title="(T33 - T) / T")
+    _signed_colorbar(figure, mesh, axes[0, 2], "(T33 - T) / T  (> 0: (33) long)")
     figure.legend(handles=[MASK_PATCH], loc="outside lower center", fontsize="small")
+    if context.quick:
+        figure.suptitle(_indicative(shape))
+    scale = (
+        f"no contours: {_indicative(shape)}"
+        if context.quick
+        else f"contours at {_signed_levels_text()}, dashed at 1 %, solid at 10 %"
+    )
     caption = (
-        f"Fig. 3: T against alpha1, alpha2 at lam = {study.FIG3_LAM:g}, b0 = {study.FIG3_B0:g}, psi0 = 0, from (33) "
-        f"and from the exact quadrature of the motion started from (31)-(32), and their relative error (log scale, "
-        f"{_levels_text()} contours; below {FIG3_COLOUR_FLOOR:g} drawn at it). Grey, and right of the red line in the "
-        "first panel: beyond the fold of (31)-(32)"
+        f"Fig. 3: T against alpha1, alpha2 at lam = {study.FIG3_LAM:g}, b0 = {study.FIG3_B0:g}, psi0 = 0 ({shape} grid), "
+        f"from (33) and from the exact quadrature of the motion started from (31)-(32), and their signed relative "
+        f"error (T33 - T) / T (red: (33) long, blue: short; symmetric log scale, linear within +-{FIG3_COLOUR_FLOOR:g}; "
+        f"{scale}). Grey, and right of the red line in the first panel: beyond the fold of (31)-(32)"
     )
     figures = (save_figure(figure, context, "fig3.png", caption),)
 
-    n = len(period_map.x)
     masked_where = (
         "" if masked_corner is None else f", all at alpha1 >= {masked_corner[0]:.3g} and alpha2 <= {masked_corner[1]:.3g}"
     )
+    areas = (
+        f"- Quick grid: the map is {_indicative(shape)}, drawn without contours and with no area inside them "
+        f"stated; the full run has {full_shape}.\n"
+        if context.quick
+        else (
+            f"- |T33 - T| / T is below 1 % on {_pct(summary.within[0])} and below 10 % on {_pct(summary.within[1])} "
+            "of the whole plane (masked points count as outside).\n"
+        )
+    )
     body = (
-        f"The period of Fig. 3 (lam = {study.FIG3_LAM:g}, b0 = {study.FIG3_B0:g}, psi0 = 0) on a {n} x {n} grid of "
-        f"alpha1, alpha2 in [0, {study.FIG3_ALPHA_MAX:g}] (the paper gives no range), from (33) and from the exact "
-        "quadrature of the motion started from the MSM's own initial state (31)-(32).\n\n"
+        f"Grid: {shape} (alpha1, alpha2) over [0, {study.FIG3_ALPHA_MAX:g}] x [0, {study.FIG3_ALPHA_MAX:g}], "
+        "evenly spaced (the paper gives no range).\n\n"
+        f"The period of Fig. 3 (lam = {study.FIG3_LAM:g}, b0 = {study.FIG3_B0:g}, psi0 = 0) from (33) and from the "
+        "exact quadrature of the motion started from the MSM's own initial state (31)-(32); the error map is signed, "
+        "(T33 - T) / T, so the band where |T33 - T| / T < 1 % shows as the line where (33) turns from short to long.\n\n"
         f"- Masked: {_pct(masked)} of the plane, where b0 = {study.FIG3_B0:g} lies at or beyond the fold of "
         f"(31)-(32){masked_where}: there the MSM has no state to start from.\n"
         f"- Elsewhere |T33 - T| / T has median {_pct(summary.median)} and maximum {_pct(summary.max)} (at alpha1 = "
         f"{summary.max_at[0]:.3g}, alpha2 = {summary.max_at[1]:.3g}); (33) runs short at "
         f"{_pct(summary.negative_fraction)} of the unmasked points.\n"
-        f"- The error is below 1 % on {_pct(summary.within[0])} and below 10 % on {_pct(summary.within[1])} of the "
-        "whole plane (masked points count as outside).\n"
+        f"{areas}"
     )
     numbers = {
         "lam": study.FIG3_LAM,
         "b0": study.FIG3_B0,
         "alpha": list(period_map.x),
+        "grid": {"alpha1": n, "alpha2": n},
+        "indicative": _quick_note(shape, full_shape) if context.quick else None,
         "masked_fraction": masked,
         "masked_corner": masked_corner,
-        "error": _error_numbers(summary),
-        "grid": {
+        "error": _error_numbers(summary, areas=not context.quick),
+        "maps": {
             "axes": "[alpha2 index][alpha1 index]",
             "eq33_period": _rounded(eq33),
             "exact_period": _rounded(exact),
@@ -298,24 +375,43 @@ def build_fig4(context: Context) -> Section:
 
 def _draw_slice(context: Context, plane: study.Slice, period_map: study.PeriodMap) -> Figure:
     figure, axes = new_figure(3, 1, width=4.4, height=3.8)
+    meshes = {}
     for ax, name, title in zip(
         axes[0],
         ("period_error", "improved_error", "waveform_error"),
-        ("|T33 - T| / T", "|T_improved - T| / T", "waveform-only error / A"),
+        ("(T33 - T) / T", "(T_improved - T) / T", "waveform-only error / A"),
     ):
-        mesh = _error_map(ax, period_map, period_map.field(name), title, log_axes=True, floor=COLOUR_FLOOR)
-    figure.colorbar(mesh, ax=axes[0], label="relative error", extend="min")
+        signed = name != "waveform_error"  # a max |difference| has no sign
+        meshes[signed] = _error_map(
+            ax, period_map, period_map.field(name), signed=signed, floor=COLOUR_FLOOR, contours=not context.quick
+        )
+        ax.set(xscale="log", yscale="log", xlabel=period_map.x_name, ylabel=period_map.y_name, title=title)
+    _signed_colorbar(figure, meshes[True], axes[0, :2], "(T - T_exact) / T_exact  (> 0: long)")
+    figure.colorbar(meshes[False], ax=axes[0, 2], label="max |x_msm - x_ref| / A", extend="min")
     undefined = ~period_map.folded & ~np.isfinite(period_map.field("improved_error"))
     figure.legend(
         handles=[MASK_PATCH, *([UNDEFINED_PATCH] if undefined.any() else [])], loc="outside lower center", ncols=2, fontsize="small"
     )
+    shape = _slice_shape(period_map)
+    if context.quick:
+        figure.suptitle(_indicative(shape))
+    contours = (
+        f"no contours: {_indicative(shape)}"
+        if context.quick
+        else f"contours at {_signed_levels_text()} and {_levels_text()} (dashed at 1 %, solid at 10 %)"
+    )
     caption = (
-        f"MSM validity over {plane.description}: the period error of (33), of the corrected T33 / (1 + C b0^4), and "
-        f"the waveform-only error (max |x_msm - x_ref| / A, the MSM's phase at the exact frequency), log colour "
-        f"scale with {_levels_text()} contours (dashed, solid; below {COLOUR_FLOOR:g} drawn at it); grey: beyond the "
-        "fold of (31)-(32); red, if any: no corrected period (1 + C b0^4 <= 0)"
+        f"MSM validity over {plane.description} ({shape} grid): the signed period error (T - T_exact) / T_exact of "
+        f"(33) and of the corrected T33 / (1 + C b0^4) (red: long, blue: short; symmetric log scale, linear within "
+        f"+-{COLOUR_FLOOR:g}), and the waveform-only error (max |x_msm - x_ref| / A, the MSM's phase at the exact "
+        f"frequency; unsigned, so on a sequential log scale, below {COLOUR_FLOOR:g} drawn at it); {contours}; grey: "
+        "beyond the fold of (31)-(32); gold, if any: no corrected period (1 + C b0^4 <= 0)"
     )
     return save_figure(figure, context, f"msm_validity_{plane.axis}.png", caption)
+
+
+def _slice_shape(period_map: study.PeriodMap) -> str:
+    return f"{len(period_map.x)} x {len(period_map.y)}"
 
 
 def _draw_coefficient(context: Context, maps: dict, columns: dict) -> Figure:
@@ -433,9 +529,12 @@ def _presets_table(presets: dict[str, study.PointResult]) -> str:
 
 def _slice_text(
     plane: study.Slice,
+    period_map: study.PeriodMap,
     errors: dict[str, study.ErrorSummary],
     gain: study.ImprovementSummary,
     columns: Sequence[study.ColumnSummary],
+    *,
+    quick: bool,
 ) -> str:
     e33, improved, waveform = errors["period_error"], errors["improved_error"], errors["waveform_error"]
 
@@ -451,14 +550,22 @@ def _slice_text(
         if zeros
         else f"C has one sign, {'negative' if columns[0].coefficient < 0 else 'positive'}, over the whole slice"
     )
+    shape, (b0_lo, b0_hi), (lo, hi) = _slice_shape(period_map), study.VALIDITY_B0_RANGE, study.SLICE_RANGES[plane]
+    areas = (
+        f"- Quick grid: the maps are {_indicative(shape)}, drawn without contours and with no area inside them stated."
+        if quick
+        else (
+            f"- Area inside the 1 % / 10 % contours of |error| (share of the whole plane): (33) {area(e33)}; corrected "
+            f"{area(improved)}; waveform-only {area(waveform)}."
+        )
+    )
     lines = [
         f"### {plane.description}",
         "",
+        f"Grid: {shape} (b0, {plane.axis}) over [{b0_lo:g}, {b0_hi:g}] x [{lo:g}, {hi:g}], both log-spaced.",
+        "",
         f"- Masked (beyond the fold): {_pct(gain.masked_fraction)} of the plane. {sign}.",
-        (
-            f"- Area inside the 1 % / 10 % contours (share of the whole plane): (33) {area(e33)}; corrected "
-            f"{area(improved)}; waveform-only {area(waveform)}."
-        ),
+        areas,
         (
             f"- Largest errors: (33) {where(e33)}; corrected {where(improved)}; waveform-only {where(waveform)}. "
             f"(33) runs short at {_pct(e33.negative_fraction)} of the unmasked points."
@@ -483,6 +590,7 @@ def build_msm_validity(context: Context) -> Section:
     """Where the oscillator's MSM is valid: period and waveform error maps, the b0^4 coefficient
     against them, and the next-order corrected period."""
     b0_points, other_points, periods = VALIDITY_GRID[context.quick]
+    shape, full_shape = f"{b0_points} x {other_points}", "{} x {}".format(*VALIDITY_GRID[False][:2])
     maps = {
         plane: study.validity_map(
             plane, b0_points=b0_points, other_points=other_points, periods=periods, executor=context.executor
@@ -498,10 +606,12 @@ def build_msm_validity(context: Context) -> Section:
     figures = tuple(_draw_slice(context, plane, maps[plane]) for plane in maps) + (_draw_coefficient(context, maps, columns),)
 
     ratios = np.array([row.ratio_at_smallest_b0 for rows in columns.values() for row in rows])
+    quick_note = f"; {_indicative(shape)}, the full run has {full_shape}" if context.quick else ""
     intro = (
-        f"The motion starts from (31)-(32) at psi0 = 0 everywhere. Each map has {b0_points} x {other_points} points, "
-        f"b0 log-spaced over [{study.VALIDITY_B0_RANGE[0]:g}, {study.VALIDITY_B0_RANGE[1]:g}]. The period error is "
-        "|T33 - T| / T against the exact quadrature; the waveform-only error is max |x_msm - x_ref| / A over "
+        f"The motion starts from (31)-(32) at psi0 = 0 everywhere. Each map has {shape} points, "
+        f"b0 log-spaced over [{study.VALIDITY_B0_RANGE[0]:g}, {study.VALIDITY_B0_RANGE[1]:g}]{quick_note}. The period "
+        "error is signed, (T - T_exact) / T_exact against the exact quadrature (> 0: long), drawn on a diverging "
+        "scale centred at 0. The waveform-only error, unsigned, is max |x_msm - x_ref| / A over "
         f"{periods:g} exact periods of a reference solve, the MSM's phase advanced at the exact frequency (its shape "
         "without its phase drift). The corrected period is T33 / (1 + C b0^4), with C the derived b0^4 coefficient "
         "(`harness.systems.oscillator.asymptotics`): (33) with the next-order frequency term, its error O(b0^6)."
@@ -517,7 +627,10 @@ def build_msm_validity(context: Context) -> Section:
         coefficient,
         f"**Where the MSM fails, in numbers (the presets, {PRESET_PERIODS:g} periods):**",
         _presets_table(presets),
-        *(_slice_text(plane, errors[plane], gains[plane], columns[plane]) for plane in maps),
+        *(
+            _slice_text(plane, maps[plane], errors[plane], gains[plane], columns[plane], quick=context.quick)
+            for plane in maps
+        ),
     ]
 
     numbers = {
@@ -525,6 +638,8 @@ def build_msm_validity(context: Context) -> Section:
         "prediction_tolerance": study.PREDICTION_TOLERANCE,
         "b0_range": list(study.VALIDITY_B0_RANGE),
         "waveform_periods": periods,
+        "grid": {plane.axis: {"b0": len(period_map.x), plane.axis: len(period_map.y)} for plane, period_map in maps.items()},
+        "indicative": _quick_note(shape, full_shape) if context.quick else None,
         "ratio_at_smallest_b0_range": [float(ratios.min()), float(ratios.max())],
         "presets": {name: _preset_numbers(point) for name, point in presets.items()},
         "slices": {
@@ -533,7 +648,7 @@ def build_msm_validity(context: Context) -> Section:
                 "b0": list(period_map.x),
                 plane.axis: list(period_map.y),
                 "masked_fraction": gains[plane].masked_fraction,
-                "errors": {name: _error_numbers(errors[plane][name]) for name in fields},
+                "errors": {name: _error_numbers(errors[plane][name], areas=not context.quick) for name in fields},
                 "improvement": {
                     "median_ratio": gains[plane].median_ratio,
                     "max_ratio": gains[plane].max_ratio,
@@ -542,7 +657,7 @@ def build_msm_validity(context: Context) -> Section:
                 },
                 "columns": _column_numbers(columns[plane]),
                 "coefficient_zeros": list(study.coefficient_zeros(plane)),
-                "grid": {
+                "maps": {
                     "axes": f"[{plane.axis} index][b0 index]",
                     **{name: _rounded(period_map.field(name)) for name in fields},
                 },

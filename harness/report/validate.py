@@ -24,6 +24,7 @@ from typing import Any, TextIO
 
 from harness.core.version import __version__, library_versions
 from harness.outputs.files import require_writable_directory, write_atomically
+from harness.report.claims import Claim, build_claims, claims_markdown
 from harness.report.html import report_html
 from harness.report.section import Context, Goal, Section, Table
 from harness.core.validation import require_process_count
@@ -53,6 +54,7 @@ class Report:
     snapshots: tuple[str, ...]
     snapshot_note: str
     wall_seconds: float
+    claims: tuple[Claim, ...] = ()
 
     @property
     def goals(self) -> tuple[Goal, ...]:
@@ -96,6 +98,7 @@ def report_json(report: Report, *, quick: bool) -> str:
         "wall_seconds": report.wall_seconds,
         "snapshots": list(report.snapshots),
         "snapshot_note": report.snapshot_note,
+        "claims": [claim.as_json() for claim in report.claims],
         "sections": sections,
     }
     return json.dumps(_plain(document), indent=1, allow_nan=False) + "\n"
@@ -121,6 +124,8 @@ def report_markdown(report: Report, *, quick: bool) -> str:
             rows=tuple((g.name, _format(g.value), _format(g.target), "yes" if g.met else "**no**") for g in goals),
         )
         lines += [table.markdown(), ""]
+    if report.claims:
+        lines += [claims_markdown(report.claims), ""]
     lines += ["## Contents", ""]
     lines += [f"{i}. [{s.title}](#section-{s.key}) ({s.wall_seconds:.1f} s)" for i, s in enumerate(report.sections, 1)]
     lines += ["", f"Snapshots: {report.snapshot_note}", ""]
@@ -235,7 +240,8 @@ def validate(
             taken, note = _take_snapshots(staging, recordings, log)
         else:
             taken, note = (), "snapshots skipped: not asked for (--no-snapshots)"
-        report = Report(out, tuple(sections), taken, note, time.perf_counter() - started)
+        claims = build_claims({section.key: section for section in sections})
+        report = Report(out, tuple(sections), taken, note, time.perf_counter() - started, claims)
         write_atomically(staging / "report.json", report_json(report, quick=quick).encode())
         markdown = report_markdown(report, quick=quick)
         write_atomically(staging / "report.md", markdown.encode())
