@@ -232,7 +232,7 @@ _INTERRUPTED_SWEEP = textwrap.dedent(
         # stdout, which the command leaves empty until it succeeds: the test waits for this line.
         # One write of the whole line: two workers print at once, and print() writes the text
         # and its newline separately, so their lines could interleave ("took a pointtook a point").
-        sys.stdout.write("took a point\n")
+        sys.stdout.write("took a point\\n")
         sys.stdout.flush()
         time.sleep(seconds)
 

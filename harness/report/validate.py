@@ -224,7 +224,8 @@ def validate(
         Where each section's wall time is printed.
     """
     out, jobs = require_writable_directory(out), require_process_count("jobs", jobs)
-    builders = section_builders() if builders is None else list(builders)
+    every_section = builders is None
+    builders = section_builders() if every_section else list(builders)
     started = time.perf_counter()
     with _staging(out) as staging, _executor(jobs, executor) as pool:
         context = Context(out=staging, quick=quick, executor=pool, threads=jobs)
@@ -240,7 +241,9 @@ def validate(
             taken, note = _take_snapshots(staging, recordings, log)
         else:
             taken, note = (), "snapshots skipped: not asked for (--no-snapshots)"
-        claims = build_claims({section.key: section for section in sections})
+        # A report of chosen builders (the Python API, tests) has no claims table: most claims
+        # would read "not tested" for want of their sections.
+        claims = build_claims({section.key: section for section in sections}) if every_section else ()
         report = Report(out, tuple(sections), taken, note, time.perf_counter() - started, claims)
         write_atomically(staging / "report.json", report_json(report, quick=quick).encode())
         markdown = report_markdown(report, quick=quick)

@@ -19,7 +19,6 @@ import numpy as np
 
 from harness.core.springs import SeriesChain
 from harness.core.trajectory import Trajectory
-from harness.solvers.reference.pendulum_rhs import compiled_rhs
 from harness.solvers.reference.driver import MIN_STEPS_PER_PERIOD, REFERENCE_RTOL, integrate_dop853
 from harness.systems.pendulum.equations import energy, linear_periods, reduced_rhs
 from harness.systems.pendulum.params import PendulumParams, PendulumState, natural_length_unit
@@ -110,6 +109,9 @@ def solve_chain_pendulum(
     scale = max(abs(force0), static_force, abs(state.v0), abs(state.phi0), abs(state.omega0))
     # The step cap counts steps per the shorter linearised period.
     max_step = min(linear_periods(chain, w)) / MIN_STEPS_PER_PERIOD
+    # Imported here: numba is a heavy import, and a bad input is refused before any (test_bad_input).
+    from harness.solvers.reference.pendulum_rhs import compiled_rhs
+
     rhs = compiled_rhs(chain, w, rest_radius) or reduced_rhs(chain, w, rest_radius)
     dense, nfev = integrate_dop853(rhs, y0, t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
     return PendulumReferenceSolution(
