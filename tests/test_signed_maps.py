@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from matplotlib.collections import QuadMesh
-from matplotlib.colors import LogNorm, SymLogNorm
+from matplotlib.colors import LogNorm, Normalize, SymLogNorm
 from matplotlib.contour import ContourSet
 
 from harness.report import oscillator_msm as report
@@ -215,3 +215,92 @@ def test_a_full_grid_map_draws_contours_at_both_signs_of_one_and_ten_percent():
     mesh = report._error_map(axes[0, 0], period_map, period_map.field("period_error"), signed=True, floor=1e-4, contours=False)
     _assert_no_contours(figure, [mesh])
 
+
+
+# --- The pendulum's validity map (harness.report.pendulum_msm) ------------------------------
+
+
+def _synthetic_pendulum_map(signed_z: np.ndarray):
+    """A `ValidityMap` over 3 scales x 5 w whose T_z error sweeps -30 % ... +30 % (crossing
+    -+1 % and -+10 %), with one point without a state (NaN)."""
+    from harness.solvers.msm.pendulum import Variant
+    from harness.studies import pendulum_msm as pendulum_study
+
+    shape = signed_z.shape
+    return pendulum_study.ValidityMap(
+        variant=Variant.PRINTED,
+        ws=np.linspace(0.3, 0.98, shape[1]),
+        scales=np.geomspace(0.125, 1.0, shape[0]),
+        period_error_z=np.abs(signed_z),
+        period_error_phi=np.abs(0.5 * signed_z),
+        signed_period_error_z=signed_z,
+        signed_period_error_phi=0.5 * signed_z,
+        uncertainty_z=np.full(shape, 1e-6),
+        uncertainty_phi=np.full(shape, 1e-6),
+        waveform_error=np.abs(signed_z) + 1e-3,
+        resolved=np.ones(shape, dtype=bool),
+    )
+
+
+@pytest.mark.parametrize("quick", [True, False], ids=["quick", "full"])
+def test_the_pendulum_map_draws_the_signed_period_errors_and_contours_only_on_a_full_grid(quick, tmp_path):
+    from harness.report import pendulum_msm as pendulum_report
+
+    signed = np.linspace(-0.3, 0.3, 15).reshape(3, 5)
+    signed[0, 0] = np.nan
+    result = _synthetic_pendulum_map(signed)
+    caught = {}
+    real = pendulum_report.save_figure
+
+    def save(figure, context, file, caption):
+        caught[file] = (figure, caption)
+        return real(figure, context, file, caption)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(pendulum_report, "save_figure", save)
+        pendulum_report._draw_maps(result, Context(out=tmp_path, quick=quick, executor=None))
+    figure, caption = caught["msm_validity_pendulum.png"]
+    map_axes = [ax for ax in figure.axes if ax.get_label() != "<colorbar>"]
+    z_map, phi_map, waveform_map = [next(c for c in ax.collections if isinstance(c, QuadMesh)) for ax in map_axes]
+    for mesh, values in ((z_map, result.signed_period_error_z), (phi_map, result.signed_period_error_phi)):
+        _assert_signed_scale(mesh, pendulum_report.VALIDITY_COLOUR_FLOOR)
+        assert mesh.get_cmap().name == "RdBu_r"
+        drawn = np.ma.getdata(mesh.get_array()).reshape(values.shape)
+        finite = np.isfinite(values)
+        assert np.array_equal(drawn[finite], values[finite]) and np.ma.getmaskarray(mesh.get_array()).reshape(values.shape)[0, 0]
+    assert isinstance(waveform_map.norm, Normalize) and not isinstance(waveform_map.norm, SymLogNorm)
+    assert waveform_map.get_cmap().name == "viridis"
+    contour_sets = [[c for c in ax.collections if isinstance(c, ContourSet)] for ax in map_axes]
+    if quick:
+        assert contour_sets == [[], [], []]
+        assert all("indicative (quick grid 3 x 5)" in ax.get_title() for ax in map_axes)
+        assert "indicative (quick grid 3 x 5)" in caption and "no contours" in caption
+    else:
+        (z_levels,), (phi_levels,), (waveform_levels,) = contour_sets
+        assert list(z_levels.levels) == SIGNED_LEVELS == list(phi_levels.levels)
+        assert list(waveform_levels.levels) == [0.01, 0.1]
+        assert not any("indicative" in ax.get_title() for ax in map_axes)
+
+
+def test_the_pendulum_period_error_keeps_its_sign_and_its_magnitude():
+    from harness.studies import pendulum_msm as pendulum_study
+
+    result = pendulum_study.solve_point(pendulum_study.PendulumPoint(2.5, 0.7, 0.07, 0.27, pendulum_study.Variant.PRINTED))
+    for motion in ("z", "phi"):
+        signed = result.signed_period_errors[motion]
+        expected = (result.formula[motion] - result.reference[motion].value) / result.reference[motion].value
+        # |a| / b and |a / b| are the same float for b > 0: the unsigned error did not move.
+        assert signed == expected and result.period_errors[motion] == abs(signed)
+
+
+def test_the_quick_pendulum_map_is_indicative_states_its_grid_and_quotes_no_shares(quick_report):
+    section = quick_report.section("msm_validity_pendulum")
+    numbers = section.numbers
+    assert numbers["grid"] == {"scale": len(numbers["scales"]), "w": len(numbers["ws"])}
+    assert numbers["indicative"] == f"indicative (quick grid {len(numbers['scales'])} x {len(numbers['ws'])})"
+    assert "Over the map the period error exceeds" not in section.body
+    assert "it quotes no shares of the plane" in section.body
+    assert f"Grid: {len(numbers['scales'])} x {len(numbers['ws'])}" in section.body
+    signed, unsigned = np.array(numbers["signed_period_error_z"]), np.array(numbers["period_error_z"])
+    finite = np.isfinite(unsigned)
+    assert np.array_equal(np.abs(signed[finite]), unsigned[finite])

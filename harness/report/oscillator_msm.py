@@ -19,7 +19,15 @@ from matplotlib.collections import QuadMesh
 from matplotlib.colors import ListedColormap, LogNorm, SymLogNorm
 from matplotlib.patches import Patch
 
-from harness.report.figures import new_figure, save_figure
+from harness.report.figures import (
+    SIGNED_CMAP,
+    UNSIGNED_CMAP,
+    indicative,
+    new_figure,
+    save_figure,
+    signed_colorbar,
+    signed_levels,
+)
 from harness.report.section import Context, Figure, Section, Table
 from harness.solvers.msm import oscillator as msm
 from harness.studies import oscillator_msm as study
@@ -42,10 +50,6 @@ COLOUR_FLOOR = 1e-10
 #: Fig. 3's floor: its errors lie within a few decades of 1 % except along the line C = 0
 #: where (33) turns from short to long, which a 1e-10 floor would stretch the scale for.
 FIG3_COLOUR_FLOOR = 1e-5
-#: Colour maps: signed errors diverge from white at 0 (red: the period long, blue: short);
-#: unsigned ones are sequential.
-SIGNED_CMAP = "RdBu_r"
-UNSIGNED_CMAP = "viridis"
 #: Line style of the contours at each of `study.LEVELS`, of either sign: 1 % dashed, 10 % solid.
 LEVEL_STYLES = dict(zip(study.LEVELS, ("--", "-")))
 #: Significant digits of the grids stored in report.json (keeps the file small; the quoted
@@ -77,22 +81,13 @@ def _levels_text() -> str:
     return " and ".join(_pct(level) for level in study.LEVELS)
 
 
-def _signed_levels() -> tuple[float, ...]:
-    """`study.LEVELS` of both signs, ascending: the contours of a signed map."""
-    return tuple(sorted(sign * level for level in study.LEVELS for sign in (-1.0, 1.0)))
-
-
 def _signed_levels_text() -> str:
-    return ", ".join(f"{100 * level:+g} %" for level in _signed_levels())
-
-
-def _indicative(shape: str) -> str:
-    return f"indicative (quick grid {shape})"
+    return ", ".join(f"{100 * level:+g} %" for level in signed_levels(study.LEVELS))
 
 
 def _quick_note(shape: str, full_shape: str) -> str:
     """What a quick grid leaves out, for report.json's ``indicative``."""
-    return f"{_indicative(shape)}: no contours and no areas inside them (within: null); the full run has {full_shape}"
+    return f"{indicative(shape)}: no contours and no areas inside them (within: null); the full run has {full_shape}"
 
 
 def _error_numbers(summary: study.ErrorSummary, *, areas: bool) -> dict:
@@ -118,7 +113,7 @@ def _error_map(
     x, y = np.array(period_map.x), np.array(period_map.y)
     if signed:
         shown = np.ma.masked_invalid(values)
-        norm, cmap, levels, line = SymLogNorm(floor, vmin=-1.0, vmax=1.0, base=10), SIGNED_CMAP, _signed_levels(), "k"
+        norm, cmap, levels, line = SymLogNorm(floor, vmin=-1.0, vmax=1.0, base=10), SIGNED_CMAP, signed_levels(study.LEVELS), "k"
     else:
         shown = np.ma.masked_invalid(np.clip(np.abs(values), floor, 1.0))
         norm, cmap, levels, line = LogNorm(floor, 1.0), UNSIGNED_CMAP, study.LEVELS, "white"
@@ -135,16 +130,6 @@ def _error_map(
         )
         axes.clabel(drawn, fmt=lambda level: f"{100 * level:{'+' if signed else ''}g} %", fontsize="small")
     return mesh
-
-
-def _signed_colorbar(figure, mesh: QuadMesh, axes, label: str) -> None:
-    """The colour bar of a signed map, ticked at 0 and at about five decades of either sign."""
-    norm = mesh.norm
-    decades = round(math.log10(norm.vmax / norm.linthresh))
-    step = max(1, decades // 5)
-    ticks = [norm.vmax * 10.0 ** -k for k in range(0, decades + 1, step)]
-    bar = figure.colorbar(mesh, ax=axes, label=label, extend="both")
-    bar.set_ticks(sorted([0.0, *ticks, *(-tick for tick in ticks)]))
 
 
 # --- Fig. 3 -------------------------------------------------------------------------------
@@ -177,12 +162,12 @@ def build_fig3(context: Context) -> Section:
         axes[0, 2], period_map, period_map.field("period_error"), signed=True, floor=FIG3_COLOUR_FLOOR, contours=not context.quick
     )
     axes[0, 2].set(xlabel="alpha1", ylabel="alpha2", title="(T33 - T) / T")
-    _signed_colorbar(figure, mesh, axes[0, 2], "(T33 - T) / T  (> 0: (33) long)")
+    signed_colorbar(figure, mesh, axes[0, 2], "(T33 - T) / T  (> 0: (33) long)")
     figure.legend(handles=[MASK_PATCH], loc="outside lower center", fontsize="small")
     if context.quick:
-        figure.suptitle(_indicative(shape))
+        figure.suptitle(indicative(shape))
     scale = (
-        f"no contours: {_indicative(shape)}"
+        f"no contours: {indicative(shape)}"
         if context.quick
         else f"contours at {_signed_levels_text()}, dashed at 1 %, solid at 10 %"
     )
@@ -198,7 +183,7 @@ def build_fig3(context: Context) -> Section:
         "" if masked_corner is None else f", all at alpha1 >= {masked_corner[0]:.3g} and alpha2 <= {masked_corner[1]:.3g}"
     )
     areas = (
-        f"- Quick grid: the map is {_indicative(shape)}, drawn without contours and with no area inside them "
+        f"- Quick grid: the map is {indicative(shape)}, drawn without contours and with no area inside them "
         f"stated; the full run has {full_shape}.\n"
         if context.quick
         else (
@@ -386,7 +371,7 @@ def _draw_slice(context: Context, plane: study.Slice, period_map: study.PeriodMa
             ax, period_map, period_map.field(name), signed=signed, floor=COLOUR_FLOOR, contours=not context.quick
         )
         ax.set(xscale="log", yscale="log", xlabel=period_map.x_name, ylabel=period_map.y_name, title=title)
-    _signed_colorbar(figure, meshes[True], axes[0, :2], "(T - T_exact) / T_exact  (> 0: long)")
+    signed_colorbar(figure, meshes[True], axes[0, :2], "(T - T_exact) / T_exact  (> 0: long)")
     figure.colorbar(meshes[False], ax=axes[0, 2], label="max |x_msm - x_ref| / A", extend="min")
     undefined = ~period_map.folded & ~np.isfinite(period_map.field("improved_error"))
     figure.legend(
@@ -394,9 +379,9 @@ def _draw_slice(context: Context, plane: study.Slice, period_map: study.PeriodMa
     )
     shape = _slice_shape(period_map)
     if context.quick:
-        figure.suptitle(_indicative(shape))
+        figure.suptitle(indicative(shape))
     contours = (
-        f"no contours: {_indicative(shape)}"
+        f"no contours: {indicative(shape)}"
         if context.quick
         else f"contours at {_signed_levels_text()} and {_levels_text()} (dashed at 1 %, solid at 10 %)"
     )
@@ -552,7 +537,7 @@ def _slice_text(
     )
     shape, (b0_lo, b0_hi), (lo, hi) = _slice_shape(period_map), study.VALIDITY_B0_RANGE, study.SLICE_RANGES[plane]
     areas = (
-        f"- Quick grid: the maps are {_indicative(shape)}, drawn without contours and with no area inside them stated."
+        f"- Quick grid: the maps are {indicative(shape)}, drawn without contours and with no area inside them stated."
         if quick
         else (
             f"- Area inside the 1 % / 10 % contours of |error| (share of the whole plane): (33) {area(e33)}; corrected "
@@ -606,7 +591,7 @@ def build_msm_validity(context: Context) -> Section:
     figures = tuple(_draw_slice(context, plane, maps[plane]) for plane in maps) + (_draw_coefficient(context, maps, columns),)
 
     ratios = np.array([row.ratio_at_smallest_b0 for rows in columns.values() for row in rows])
-    quick_note = f"; {_indicative(shape)}, the full run has {full_shape}" if context.quick else ""
+    quick_note = f"; {indicative(shape)}, the full run has {full_shape}" if context.quick else ""
     intro = (
         f"The motion starts from (31)-(32) at psi0 = 0 everywhere. Each map has {shape} points, "
         f"b0 log-spaced over [{study.VALIDITY_B0_RANGE[0]:g}, {study.VALIDITY_B0_RANGE[1]:g}]{quick_note}. The period "

@@ -12,7 +12,9 @@ import numpy as np
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
 
-from harness.report.figures import new_figure, save_figure
+from matplotlib.colors import SymLogNorm
+
+from harness.report.figures import SIGNED_CMAP, UNSIGNED_CMAP, indicative, new_figure, save_figure, signed_colorbar, signed_levels
 from harness.report.section import Context, Section, Table
 from harness.solvers.msm.pendulum import Variant
 from harness.studies import pendulum_msm as study
@@ -26,6 +28,10 @@ FIG7_8_RESOLUTION = {True: (81, 2, 1, 1), False: (81, 16, 16, 3)}
 #: Points of the validity map (w, amplitude scale; Fig. 6's point added), and its variant.
 VALIDITY_RESOLUTION = {True: (2, 1), False: (12, 7)}
 VALIDITY_VARIANT = Variant.PRINTED
+#: Where the diverging scale of the signed period errors turns linear (SymLogNorm's linthresh):
+#: the map's errors lie between 4e-5 and 0.7 (a quick report, measured), so 1e-5 keeps them all
+#: on the logarithmic part.
+VALIDITY_COLOUR_FLOOR = 1e-5
 COLOURS = {Variant.PRINTED: "tab:orange", Variant.CORRECTED: "tab:green"}
 MOTIONS = {"z": "T_z (longitudinal)", "phi": "T_phi (swing)"}
 
@@ -299,42 +305,73 @@ def build_fig7_8(context: Context) -> Section:
     )
 
 
+def _grid_text(result: study.ValidityMap) -> str:
+    return f"{result.scales.size} x {result.ws.size}"
+
+
+def _full_grid_text() -> str:
+    w_count, scale_count = VALIDITY_RESOLUTION[False]
+    return f"{study.scale_axis(scale_count).size} x {study.w_axis(w_count).size}"
+
+
 def _draw_maps(result: study.ValidityMap, context: Context):
+    """The signed period errors of T_z and T_phi (diverging, symmetric-log) and the waveform-only
+    error (unsigned by nature: a largest |difference|; sequential, log); contours at +-1 % and
+    +-10 % only on the full grid: a quick grid is `indicative`."""
     maps = (
-        ("period_error_z", result.period_error_z, "T_z error of (41)-(43)"),
-        ("period_error_phi", result.period_error_phi, "T_phi error of (41)-(43)"),
-        ("waveform_error", result.waveform_error, "waveform-only error / amplitude"),
+        (result.signed_period_error_z, "T_z error of (41)-(43)", True),
+        (result.signed_period_error_phi, "T_phi error of (41)-(43)", True),
+        (result.waveform_error, "waveform-only error / amplitude", False),
     )
+    quick = context.quick
+    shown_as = f", {indicative(_grid_text(result))}" if quick else ""
     figure, axes = new_figure(3, 1, width=4.6, height=3.8)
-    for column, (_, values, title) in enumerate(maps):
+    for column, (values, title, signed) in enumerate(maps):
         ax = axes[0][column]
-        mesh = ax.pcolormesh(
-            result.ws,
-            result.scales,
-            np.ma.masked_invalid(np.log10(np.maximum(values, 1e-8))),
-            shading="nearest",
-            cmap="viridis",
-        )
-        figure.colorbar(mesh, ax=ax, label="log10 error")
-        if min(values.shape) >= 2:
-            contours = ax.contour(
-                result.ws, result.scales, np.ma.masked_invalid(values), levels=list(study.LEVELS), colors=["white", "red"]
+        if signed:
+            norm = SymLogNorm(VALIDITY_COLOUR_FLOOR, vmin=-1.0, vmax=1.0, base=10)
+            mesh = ax.pcolormesh(
+                result.ws, result.scales, np.ma.masked_invalid(values), norm=norm, cmap=SIGNED_CMAP, shading="nearest"
             )
-            ax.clabel(contours, fmt={study.LEVELS[0]: "1 %", study.LEVELS[1]: "10 %"}, fontsize="small")
+            signed_colorbar(figure, mesh, ax, "(formula - reference) / reference  (> 0: (41)-(43) long)")
+            levels = signed_levels(study.LEVELS)
+        else:
+            mesh = ax.pcolormesh(
+                result.ws, result.scales, np.ma.masked_invalid(np.log10(np.maximum(values, 1e-8))), shading="nearest", cmap=UNSIGNED_CMAP
+            )
+            figure.colorbar(mesh, ax=ax, label="log10 error")
+            levels = study.LEVELS
+        if not quick and min(values.shape) >= 2:
+            contours = ax.contour(
+                result.ws,
+                result.scales,
+                np.ma.masked_invalid(values),
+                levels=list(levels),
+                colors="k",
+                linestyles=["--" if abs(level) == study.LEVELS[0] else "-" for level in levels],
+            )
+            ax.clabel(contours, fmt=lambda level: f"{100 * level:{'+' if signed else ''}g} %", fontsize="small")
         unresolved = ~result.resolved & result.has_state
         w_grid, s_grid = np.meshgrid(result.ws, result.scales)
         ax.plot(w_grid[unresolved], s_grid[unresolved], "k.", ms=3, label="lines unresolved")
         _mark_resonance(ax)
         ax.plot([study.FIG7_W], [1.0], "r*", ms=10, label="Fig. 6")
-        ax.set(xlabel="w", ylabel="amplitude scale s: (a10, a20) = s (0.07, 0.27)", yscale="log", title=title)
+        ax.set(xlabel="w", ylabel="amplitude scale s: (a10, a20) = s (0.07, 0.27)", yscale="log", title=title + shown_as)
         ax.legend(fontsize="x-small", loc="lower left")
+    contours_text = (
+        "no contours (a quick grid)"
+        if quick
+        else "contours at -10, -1, +1, +10 % on the signed maps and 1, 10 % on the waveform map (dashed at 1 %, solid at 10 %)"
+    )
     return save_figure(
         figure,
         context,
         "msm_validity_pendulum.png",
-        f"Where (41)-(43) hold ({result.variant.value} variant, lam = {study.FIG8_LAM:g}): period errors and the "
-        "waveform-only error over (w, amplitude scale), 1 % (white) and 10 % (red) contours; grey: the refused band "
-        "around 4 w^2 = 1; dots: lines under 3 bins apart; white: no valid start state",
+        f"Where (41)-(43) hold ({result.variant.value} variant, lam = {study.FIG8_LAM:g}, grid {_grid_text(result)} "
+        f"(s, w){shown_as}): the signed period errors on a diverging scale (red: the formula's period long, blue: "
+        f"short; linear within +-{VALIDITY_COLOUR_FLOOR:g}) and the waveform-only error, unsigned by nature, on a log "
+        f"scale; {contours_text}; grey: the refused band around 4 w^2 = 1; dots: lines under 3 bins apart; white: no "
+        "valid start state",
     )
 
 
@@ -376,11 +413,17 @@ def build_pendulum_validity(context: Context) -> Section:
         "uncertainty_z": result.uncertainty_z.tolist(),
         "uncertainty_phi": result.uncertainty_phi.tolist(),
         "waveform_error": result.waveform_error.tolist(),
+        "signed_period_error_z": result.signed_period_error_z.tolist(),
+        "signed_period_error_phi": result.signed_period_error_phi.tolist(),
         "resolved": result.resolved.tolist(),
         "at_fig6": at_fig6,
         "points_without_state": int(np.count_nonzero(~has_state)),
         "largest_scale_below": limits,
         "fraction_above": fractions,
+        "grid": {"scale": int(result.scales.size), "w": int(result.ws.size)},
+        # On a quick grid the fractions are counts of a few points, kept for the claims' "exceeded
+        # anywhere" and not quoted as areas (the body leaves them out).
+        "indicative": indicative(_grid_text(result)) if context.quick else None,
     }
     rows = tuple(
         (
@@ -415,13 +458,22 @@ def build_pendulum_validity(context: Context) -> Section:
         f"Where the MSM fails, in numbers: at Fig. 6 (w = {study.FIG7_W:g}, s = 1) the period errors are "
         f"{_percent(at_fig6['period_error_z'])} (T_z) and {_percent(at_fig6['period_error_phi'])} (T_phi), with "
         f"reference uncertainties {at_fig6['uncertainty_z']:.2g} and {at_fig6['uncertainty_phi']:.2g} relative, and "
-        f"the waveform-only error is {_percent(at_fig6['waveform_error'])} of the amplitude. Over the map the period "
-        f"error exceeds 1 % at {_percent(fractions['period']['0.01'])} and 10 % at {_percent(fractions['period']['0.1'])} "
-        f"of the points; the waveform-only error exceeds 1 % at {_percent(fractions['waveform']['0.01'])} and 10 % at "
-        f"{_percent(fractions['waveform']['0.1'])} (of the points with a state; at {numbers['points_without_state']} "
-        "points the variant maps the amplitudes to no valid state, e.g. phi0 beyond pi, and the MSM cannot even be "
-        "started). Near 4 w^2 = 1 the reference's own periods carry a large uncertainty (the lines are not resolved "
-        "over 10 swings): read those points with it.\n\n" + table.markdown()
+        f"the waveform-only error is {_percent(at_fig6['waveform_error'])} of the amplitude. "
+        + (
+            f"The map is {indicative(_grid_text(result))}: it quotes no shares of the plane and draws no contours "
+            f"(the full run's grid is {_full_grid_text()}). "
+            if context.quick
+            else f"Over the map the period error exceeds 1 % at {_percent(fractions['period']['0.01'])} and 10 % at "
+            f"{_percent(fractions['period']['0.1'])} of the points; the waveform-only error exceeds 1 % at "
+            f"{_percent(fractions['waveform']['0.01'])} and 10 % at {_percent(fractions['waveform']['0.1'])} (of the "
+            "points with a state). "
+        )
+        + f"At {numbers['points_without_state']} points the variant maps the amplitudes to no valid state (e.g. "
+        "phi0 beyond pi), and the MSM cannot even be started. Near 4 w^2 = 1 the reference's own periods carry a large "
+        "uncertainty (the lines are not resolved over 10 swings): read those points with it.\n\n"
+        f"Grid: {result.scales.size} x {result.ws.size} (amplitude scale s, log-spaced over "
+        f"[{study.SCALE_RANGE[0]:g}, {study.SCALE_RANGE[1]:g}] and 1; w over [{study.W_RANGE[0]:g}, "
+        f"{study.W_RANGE[1]:g}] with Fig. 6's w and the resonance edge).\n\n" + table.markdown()
     )
     return Section(
         key="msm_validity_pendulum",

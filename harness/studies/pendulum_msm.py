@@ -109,9 +109,14 @@ class PointResult:
     no_state: str | None = None
 
     @property
+    def signed_period_errors(self) -> dict[str, float]:
+        """(formula - reference) / reference, per motion: > 0 where (41)-(43) give a longer period."""
+        return {m: (self.formula[m] - self.reference[m].value) / self.reference[m].value for m in ("z", "phi")}
+
+    @property
     def period_errors(self) -> dict[str, float]:
         """|formula - reference| / reference, per motion."""
-        return {m: abs(self.formula[m] - self.reference[m].value) / self.reference[m].value for m in ("z", "phi")}
+        return {m: abs(error) for m, error in self.signed_period_errors.items()}
 
     @property
     def relative_uncertainties(self) -> dict[str, float]:
@@ -339,6 +344,8 @@ class ValidityMap:
     scales: np.ndarray
     period_error_z: np.ndarray
     period_error_phi: np.ndarray
+    signed_period_error_z: np.ndarray
+    signed_period_error_phi: np.ndarray
     uncertainty_z: np.ndarray
     uncertainty_phi: np.ndarray
     waveform_error: np.ndarray
@@ -369,6 +376,8 @@ def validity_study(
         scales=scales,
         period_error_z=grid(lambda r: r.period_errors["z"]),
         period_error_phi=grid(lambda r: r.period_errors["phi"]),
+        signed_period_error_z=grid(lambda r: r.signed_period_errors["z"]),
+        signed_period_error_phi=grid(lambda r: r.signed_period_errors["phi"]),
         uncertainty_z=grid(lambda r: r.relative_uncertainties["z"]),
         uncertainty_phi=grid(lambda r: r.relative_uncertainties["phi"]),
         waveform_error=grid(lambda r: r.waveform_error),
