@@ -27,7 +27,7 @@ import pytest
 from harness.cli import main
 from harness.outputs.snapshot import read_png
 from harness.report.errata import errata_items, errata_text
-from harness.report.section import Context, Section
+from harness.report.section import Context, Goal, GoalSource, Section
 from harness.report.validate import SECTIONS, snapshot_name, validate
 from harness.report.time_histories import run_case
 from harness.studies.sweep import local_pool, sweep
@@ -317,3 +317,30 @@ def test_context_is_what_sections_are_given(tmp_path):
 
     section = build_errata(Context(out=tmp_path, quick=True, executor=None))
     assert section.key == "errata" and section.numbers["counts"]["confirmed"] >= 1
+
+
+def _goal_and_check(context: Context) -> Section:
+    goal = Goal("an error", 2e-6, 1e-5, source=GoalSource.PHYSICS, why="ten times the reference's error")
+    check = Goal("an advised run", 0.99e-3, 1e-3, source=GoalSource.USER, why="the target advised for", by_construction=True)
+    return Section(key="judged", title="Judged", body="Numbers.", goals=(goal, check))
+
+
+def test_a_goal_names_its_targets_source_and_a_number_built_to_meet_its_target_is_a_check(tmp_path):
+    report = validate(tmp_path / "r", quick=True, jobs=1, snapshots=False, builders=[_goal_and_check], log=io.StringIO())
+    assert [g.name for g in report.goals] == ["an error"] and [g.name for g in report.checks] == ["an advised run"]
+    markdown = (tmp_path / "r" / "report.md").read_text()
+    goals_part = markdown[markdown.index("## Goals") : markdown.index("## Checks")]
+    assert "1 of 1 met." in goals_part and "the physics: ten times the reference's error" in goals_part
+    assert "an advised run" not in goals_part and "an advised run" in markdown[markdown.index("## Checks") :]
+    (section,) = json.loads((tmp_path / "r" / "report.json").read_text())["sections"].values()
+    assert [g["name"] for g in section["goals"]] == ["an error"] and [c["name"] for c in section["checks"]] == ["an advised run"]
+    assert section["goals"][0]["source"] == "the physics" and section["checks"][0]["why"] == "the target advised for"
+
+
+def test_every_goal_of_the_quick_report_states_its_source_and_the_advised_runs_are_checks(quick_report):
+    report = json.loads((quick_report.out / "report.json").read_text())
+    goals = [goal for section in report["sections"].values() for goal in section["goals"]]
+    checks = [check for section in report["sections"].values() for check in section["checks"]]
+    assert goals and all(goal["source"] in {s.value for s in GoalSource} and len(goal["why"]) > 10 for goal in goals)
+    assert {check["name"].split(",")[0] for check in checks} == {"advised MuJoCo run's error / amplitude"}
+    assert not any(goal["name"].startswith("advised") for goal in goals)

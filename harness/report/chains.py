@@ -11,7 +11,7 @@ mu <sum_k s_k^2> / 2 (`harness.systems.oscillator.exact.junction_inertia_time_sc
 
 from __future__ import annotations
 
-from harness.report.section import Context, Goal, Section, Table
+from harness.report.section import Context, Goal, GoalSource, Section, Table
 from harness.report.time_histories import histories
 
 #: The chain presets, by the names of their shipped scenario files.
@@ -56,7 +56,15 @@ def build_chains(context: Context) -> Section:
                 f"{ratio:.4f}",
             )
         )
-        goals.append(Goal(f"MuJoCo x error / generalised mu law - 1, {name}", abs(ratio - 1.0), LAW_TOLERANCE))
+        goals.append(
+            Goal(
+                f"MuJoCo x error / generalised mu law - 1, {name}",
+                abs(ratio - 1.0),
+                LAW_TOLERANCE,
+                source=GoalSource.USER,
+                why="issue 11's 20 %; the law's next-order term (O(mu) relative) is not measured yet",
+            )
+        )
     table = Table(
         header=(
             "preset", "springs (c = k / k_e, alpha = Lambda L^2)", "junctions", "exact T", "derived T error", "derived x error / A",

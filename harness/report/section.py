@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import enum
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -62,6 +63,15 @@ class Table:
 
 
 @dataclasses.dataclass(frozen=True)
+class GoalSource(enum.Enum):
+    """Where a goal's target comes from."""
+
+    PAPER = "the paper"
+    PHYSICS = "the physics"
+    USER = "a user's need"
+
+
+@dataclasses.dataclass(frozen=True)
 class Goal:
     """A target a number should meet; a missed goal is reported, never an exit code.
 
@@ -72,11 +82,21 @@ class Goal:
     value : float
     target : float
         The goal is met when ``value <= target``.
+    source : GoalSource
+        Where the target comes from.
+    why : str
+        The target's derivation or origin, in words (shown beside it in the report).
+    by_construction : bool
+        The number is made to meet the target (an advised run aims at it): a check of the
+        construction, listed as a check, not as a goal.
     """
 
     name: str
     value: float
     target: float
+    source: GoalSource
+    why: str
+    by_construction: bool = False
 
     @property
     def met(self) -> bool:
@@ -100,6 +120,7 @@ class Section:
         Every number the body quotes, JSON-serialisable (floats, ints, str, lists, dicts; NaN
         allowed and written as null).
     goals : tuple of Goal
+        Its goals and its checks (`Goal.by_construction`).
     recordings : tuple of str
         ``.rrd`` files written into ``context.out`` (file names).
     wall_seconds : float

@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.ticker import NullFormatter
 
 from harness.report.figures import new_figure, save_figure
-from harness.report.section import Context, Figure, Goal, Section, Table
+from harness.report.section import Context, Figure, Goal, GoalSource, Section, Table
 from harness.solvers.mujoco.options import STABILITY_LIMIT
 from harness.studies import tiny_mass as study
 from harness.studies.registry import STUDIES
@@ -145,6 +145,8 @@ def _goals(corrections: tuple[Correction, ...]) -> tuple[Goal, ...]:
                     ),
                     value=correction.errors[source],
                     target=study.GOAL,
+                    source=GoalSource.USER,
+                    why="issue 10: corrected MuJoCo within 1e-5 of the amplitude at mu = 1e-3, 100 times under the uncorrected error",
                 )
             )
     return tuple(goals)

@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from harness.report.figures import new_figure, save_figure
-from harness.report.section import Context, Figure, Goal, Section, Table
+from harness.report.section import Context, Figure, Goal, GoalSource, Section, Table
 from harness.solvers.mujoco import eliminated
 from harness.solvers.mujoco.options import Integrator
 from harness.studies.advise import AdviceCheck
@@ -176,13 +176,24 @@ def build_tiny_mass_variants(context: Context) -> Section:
         ]
     )
     goals = tuple(
-        Goal(f"eliminated-junction MuJoCo error / amplitude, {name}", n["error"], eliminated.DEFAULT_TARGET)
+        Goal(
+            f"eliminated-junction MuJoCo error / amplitude, {name}",
+            n["error"],
+            eliminated.DEFAULT_TARGET,
+            source=GoalSource.PHYSICS,
+            why="the timestep rule's default: 100 times the reference's own error (DOP853 at rtol 1e-12), so the "
+            "comparison sees MuJoCo's step, not the reference",
+        )
         for name, n in eliminated_numbers.items()
     ) + tuple(
         Goal(
             f"advised MuJoCo run's error / amplitude, {a['scenario']} at target {a['target']:g}",
             a["measured_error"],
             a["target"],
+            source=GoalSource.USER,
+            why="the target handed to `harness advise`; the advice is built to reach it, so the run checks the advice's "
+            "error model",
+            by_construction=True,
         )
         for a in advice_numbers
     )

@@ -58,7 +58,13 @@ class Report:
 
     @property
     def goals(self) -> tuple[Goal, ...]:
-        return tuple(goal for section in self.sections for goal in section.goals)
+        """Every section's goals, checks (`Goal.by_construction`) left out."""
+        return tuple(goal for section in self.sections for goal in section.goals if not goal.by_construction)
+
+    @property
+    def checks(self) -> tuple[Goal, ...]:
+        """The numbers made to meet their targets (an advised run): checks of a construction."""
+        return tuple(goal for section in self.sections for goal in section.goals if goal.by_construction)
 
 
 def section_builders() -> list[Callable[[Context], Section]]:
@@ -86,7 +92,8 @@ def report_json(report: Report, *, quick: bool) -> str:
             "wall_seconds": section.wall_seconds,
             "figures": [dataclasses.asdict(figure) for figure in section.figures],
             "recordings": list(section.recordings),
-            "goals": [{**dataclasses.asdict(goal), "met": goal.met} for goal in section.goals],
+            "goals": [_goal_json(goal) for goal in section.goals if not goal.by_construction],
+            "checks": [_goal_json(goal) for goal in section.goals if goal.by_construction],
             "numbers": section.numbers,
         }
         for section in report.sections
@@ -104,8 +111,29 @@ def report_json(report: Report, *, quick: bool) -> str:
     return json.dumps(_plain(document), indent=1, allow_nan=False) + "\n"
 
 
+def _goal_json(goal: Goal) -> dict[str, Any]:
+    return {
+        "name": goal.name,
+        "value": goal.value,
+        "target": goal.target,
+        "source": goal.source.value,
+        "why": goal.why,
+        "met": goal.met,
+    }
+
+
 def _format(value: float) -> str:
     return f"{value:.3g}"
+
+
+def _goals_table(goals: Sequence[Goal]) -> str:
+    return Table(
+        header=("goal", "value", "target", "target's source", "met"),
+        rows=tuple(
+            (g.name, _format(g.value), _format(g.target), f"{g.source.value}: {g.why}", "yes" if g.met else "**no**")
+            for g in goals
+        ),
+    ).markdown()
 
 
 def report_markdown(report: Report, *, quick: bool) -> str:
@@ -119,11 +147,19 @@ def report_markdown(report: Report, *, quick: bool) -> str:
     goals = report.goals
     if goals:
         lines += ["## Goals", "", f"{sum(g.met for g in goals)} of {len(goals)} met.", ""]
-        table = Table(
-            header=("goal", "value", "target", "met"),
-            rows=tuple((g.name, _format(g.value), _format(g.target), "yes" if g.met else "**no**") for g in goals),
-        )
-        lines += [table.markdown(), ""]
+        lines += [_goals_table(goals), ""]
+    checks = report.checks
+    if checks:
+        lines += [
+            "## Checks",
+            "",
+            "Numbers built to meet their targets (an advised run aims at the target it was given): "
+            f"reaching it checks the construction and cannot measure more. {sum(g.met for g in checks)} of "
+            f"{len(checks)} met.",
+            "",
+            _goals_table(checks),
+            "",
+        ]
     if report.claims:
         lines += [claims_markdown(report.claims), ""]
     lines += ["## Contents", ""]
