@@ -7,6 +7,7 @@ import dataclasses
 import io
 import os
 import shutil
+import signal
 import tempfile
 from pathlib import Path
 
@@ -20,6 +21,14 @@ from harness.report.validate import Report
 from harness.solvers.msm import oscillator as msm
 from harness.systems.oscillator.params import PRESETS
 from harness.solvers.reference.oscillator import solve_reference
+
+# Tests send SIGINT to the CLI in subprocesses (tests/test_signals.py and others). A shell starts a
+# background job with SIGINT ignored, and an ignored signal stays ignored across exec, so CLI
+# children of a backgrounded pytest would never see it (Python installs its KeyboardInterrupt
+# handler only where SIGINT is not ignored at start). Catching it here gives the children the
+# default again; a Ctrl-C at a terminal still interrupts pytest.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # Tests never read or write the user's cache folder (~/.cache/harness): a folder of this session
 # unless the caller chose one. Set at import, so that CLI subprocesses inherit it.

@@ -168,3 +168,22 @@ def test_the_fig4_section_reports_the_root_solved_extrema_and_its_grid(tmp_path:
     assert f"at {points} values of lam, log-spaced over [0.1, 10]" in body and len(numbers["lam"]) == points
     assert "no interior maximum" not in body and "peaks at" not in body  # the sampled statements, gone
     assert (tmp_path / "fig4.png").stat().st_size > 0
+
+
+def test_a_grid_point_flags_a_spring_compressed_past_zero_length_as_harness_run_does():
+    # fig2a's own point, solved as the maps solve their points, against the run's flag: spring 1
+    # is compressed to -0.03302 L (`harness run fig2a`), with L10 = L20 = L/2 assumed.
+    from harness.runs.scenario import prepare_scenario
+    from harness.runs.api import execute
+    from harness.systems.oscillator.params import PRESETS
+
+    case = PRESETS["fig2a"]
+    point = study.solve_point(study.PointSpec(case.params, case.initial.b0))
+    run = execute(prepare_scenario("fig2a"))
+    (flag,) = [f for f in run.flags if f.kind.value == "negative_spring_length"]
+    shown = float(flag.message.split("compressed to length ")[1].split()[0])
+    assert point.shortest_spring_length < 0.0
+    assert point.shortest_spring_length == pytest.approx(shown, abs=5e-5)  # the flag prints 4 digits
+    # A small amplitude compresses nothing: the flag is the motion's, not the springs'.
+    small = study.solve_point(study.PointSpec(case.params, 0.05))
+    assert small.shortest_spring_length > 0.0

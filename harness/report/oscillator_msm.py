@@ -90,6 +90,23 @@ def _quick_note(shape: str, full_shape: str) -> str:
     return f"{indicative(shape)}: no contours and no areas inside them (within: null); the full run has {full_shape}"
 
 
+def _compressed(points) -> tuple[np.ndarray, float, str]:
+    """(where a spring would be compressed past zero length, the l1_fraction that assumes, the
+    sentence that says so) for ``points`` (any array of `study.PointResult`)."""
+    results = np.asarray(points, dtype=object)
+    shortest = np.vectorize(lambda point: point.shortest_spring_length, otypes=[float])(results)
+    compressed = shortest < 0.0  # NaN (folded) is not flagged: there is no motion
+    l1 = float(results.flat[0].spec.params.l1_fraction)
+    unmasked = np.isfinite(shortest)
+    share = float(np.mean(compressed[unmasked])) if unmasked.any() else float("nan")
+    text = (
+        f"A spring is compressed past zero length (the `negative_spring_length` flag of `harness run`) at "
+        f"{_pct(share)} of the unmasked points (x marks), with the natural lengths L10 = {l1:g} L and "
+        f"L20 = {1.0 - l1:g} L assumed: the paper gives neither (scenario parameter `l1_fraction`)"
+    )
+    return compressed, l1, text
+
+
 def _error_numbers(summary: study.ErrorSummary, *, areas: bool) -> dict:
     return {
         "median": summary.median,
@@ -162,6 +179,9 @@ def build_fig3(context: Context) -> Section:
         axes[0, 2], period_map, period_map.field("period_error"), signed=True, floor=FIG3_COLOUR_FLOOR, contours=not context.quick
     )
     axes[0, 2].set(xlabel="alpha1", ylabel="alpha2", title="(T33 - T) / T")
+    compressed, l1_fraction, compressed_text = _compressed(period_map.points)
+    rows_c, cols_c = np.nonzero(compressed)
+    axes[0, 2].plot(x[cols_c], y[rows_c], "kx", ms=3, lw=0)
     signed_colorbar(figure, mesh, axes[0, 2], "(T33 - T) / T  (> 0: (33) long)")
     figure.legend(handles=[MASK_PATCH], loc="outside lower center", fontsize="small")
     if context.quick:
@@ -175,7 +195,8 @@ def build_fig3(context: Context) -> Section:
         f"Fig. 3: T against alpha1, alpha2 at lam = {study.FIG3_LAM:g}, b0 = {study.FIG3_B0:g}, psi0 = 0 ({shape} grid), "
         f"from (33) and from the exact quadrature of the motion started from (31)-(32), and their signed relative "
         f"error (T33 - T) / T (red: (33) long, blue: short; symmetric log scale, linear within +-{FIG3_COLOUR_FLOOR:g}; "
-        f"{scale}). Grey, and right of the red line in the first panel: beyond the fold of (31)-(32)"
+        f"{scale}). Grey, and right of the red line in the first panel: beyond the fold of (31)-(32); x: a spring "
+        f"compressed past zero length (L10 = {l1_fraction:g} L assumed)"
     )
     figures = (save_figure(figure, context, "fig3.png", caption),)
 
@@ -203,12 +224,15 @@ def build_fig3(context: Context) -> Section:
         f"{summary.max_at[0]:.3g}, alpha2 = {summary.max_at[1]:.3g}); (33) runs short at "
         f"{_pct(summary.negative_fraction)} of the unmasked points.\n"
         f"{areas}"
+        f"- {compressed_text}.\n"
     )
     numbers = {
         "lam": study.FIG3_LAM,
         "b0": study.FIG3_B0,
         "alpha": list(period_map.x),
         "grid": {"alpha1": n, "alpha2": n},
+        "assumed_l1_fraction": l1_fraction,
+        "compressed_past_zero": compressed.tolist(),
         "indicative": _quick_note(shape, full_shape) if context.quick else None,
         "masked_fraction": masked,
         "masked_corner": masked_corner,
@@ -266,6 +290,9 @@ def build_fig4(context: Context) -> Section:
     period_ax.plot(fine, np.where(beyond, np.nan, fine_eq33), "-", color="tab:orange", label="MSM (33)")
     period_ax.plot(fine, np.where(beyond, fine_eq33, np.nan), ":", color="tab:orange", lw=0.8, label="(33) beyond the fold")
     period_ax.plot(lam, exact, "-", color="black", lw=1.0, label="exact (quadrature)")
+    compressed, l1_fraction, compressed_text = _compressed(points)
+    if compressed.any():
+        period_ax.plot(lam[compressed], exact[compressed], "kx", ms=4, lw=0, label=f"a spring past zero length (L10 = {l1_fraction:g} L)")
     period_ax.axhline(2.0 * math.pi, ls="--", color="0.3", label="linear, T = 2 pi")
     period_ax.set(ylabel="T", title=f"Fig. 4: alpha1 = {study.FIG4_ALPHA1:g}, alpha2 = {study.FIG4_ALPHA2:g}, b0 = {b0:g}, psi0 = 0")
     error_ax.plot(lam, np.abs(errors), color="tab:orange")
@@ -330,6 +357,7 @@ def build_fig4(context: Context) -> Section:
         "- The amplitude A is the MSM's own curve, not a comparison: every source starts from the same state "
         f"(31)-(32) with v0 = 0, so each one's amplitude is that z0. The MSM's max |x| over a period differs from z0 by "
         f"at most {summary.amplitude_mismatch:.3g} (relative) on the unmasked grid.\n"
+        f"- {compressed_text}.\n"
     )
     numbers = {
         "alpha1": study.FIG4_ALPHA1,
@@ -351,6 +379,8 @@ def build_fig4(context: Context) -> Section:
         "max_error_lam": summary.max_error_lam,
         "error_crossings_lam": dict(zip((str(level) for level in study.LEVELS), summary.crossings)),
         "amplitude_mismatch": summary.amplitude_mismatch,
+        "assumed_l1_fraction": l1_fraction,
+        "compressed_past_zero": compressed.tolist(),
     }
     return Section(key="fig4", title="Fig. 4: the period and amplitude against lam", body=body, figures=figures, numbers=numbers)
 

@@ -256,7 +256,10 @@ def build_time_histories(context: Context) -> Section:
         "has one row per signal: the oscillator's z1, z2 and their sum x (Fig. 2), the pendulum's z1, z2 and "
         "phi (Fig. 6); the signal of every source on the left, each source's error against the reference on "
         "the right. The tables are the runs' own summaries (errors are max |source - reference| over the run, "
-        "with the percentage of the reference's amplitude).\n\n" + "\n\n".join(shown.parts)
+        "with the percentage of the reference's amplitude). A `negative_spring_length` flag in them assumes "
+        "the natural lengths the scenario gives, L10 = L20 = L/2 by default (`l1_fraction` = 0.5, for the "
+        "pendulum too): the paper gives neither length, so the flag says where the motion would be unphysical "
+        "under that assumption, not that the paper's case is.\n\n" + "\n\n".join(shown.parts)
     )
     return Section(
         key="time_histories",

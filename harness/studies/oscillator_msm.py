@@ -98,6 +98,11 @@ class PointResult:
     waveform_error : float
         max |x_msm - x_ref| / amplitude, the MSM's phase at the exact frequency; NaN when
         folded or not asked for.
+    shortest_spring_length : float
+        The least length, natural length plus least elongation, of either spring over the motion,
+        unit L, with the natural lengths of ``spec.params`` (L10 = l1_fraction L; the paper gives
+        neither length): < 0 where the spring would be compressed past zero length (`harness run`
+        flags it, `negative_spring_length`). NaN when folded.
     """
 
     spec: PointSpec
@@ -108,6 +113,7 @@ class PointResult:
     amplitude: float
     msm_amplitude: float
     waveform_error: float
+    shortest_spring_length: float = float("nan")
 
     @property
     def folded(self) -> bool:
@@ -164,7 +170,11 @@ def solve_point(spec: PointSpec) -> PointResult:
         else nan
     )
     waveform = _waveform_error(params, amplitude, state, period, spec.waveform_periods) if spec.waveform_periods else nan
-    return PointResult(spec, None, eq33, period, improved, turning.x, _msm_amplitude(params, b0), waveform)
+    # Odd laws move symmetrically: each spring's least elongation is minus its amplitude (as in
+    # `harness.runs.oscillator`'s flags).
+    least = turning.lower.elongations if turning.lower is not None else [-z for z in turning.elongations]
+    shortest = min(rest + z for rest, z in zip(params.rest_lengths, least))
+    return PointResult(spec, None, eq33, period, improved, turning.x, _msm_amplitude(params, b0), waveform, shortest)
 
 
 @dataclasses.dataclass(frozen=True)
