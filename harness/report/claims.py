@@ -194,14 +194,7 @@ def _fig2_claim(sections: Mapping[str, Section], preset: str) -> Claim:
         ", ".join(f"{name} = {given:g}" for name, given in params.items())
         + f": period error of (33) {_pct(period_error)}, waveform-only x error {_pct(waveform)} of the amplitude"
     )
-    try:
-        exceeded, where = _oscillator_range(sections)
-    except _Missing as missing:
-        exceeded, where = None, f"range unknown ({missing})"
-    if value > AGREEMENT:
-        return statement.judged(value, AGREEMENT, Verdict.REFUTED, f"{measured}: above {_pct(AGREEMENT)} here. {where}")
-    verdict = Verdict.CONFIRMED if exceeded is False else Verdict.CONFIRMED_WITHIN
-    return statement.judged(value, AGREEMENT, verdict, f"{measured}. {where}")
+    return _against_the_maps(statement, sections, value, measured, _oscillator_range, here=" here", separator=". ")
 
 
 FIG6_STATEMENT = _Statement(
@@ -248,14 +241,29 @@ def _fig6_claim(sections: Mapping[str, Section]) -> Claim:
         + "; waveform-only errors "
         + ", ".join(f"{_pct(e)} ({s})" for s, e in waveform.items())
     )
+    return _against_the_maps(statement, sections, value, measured, _pendulum_range, here=" at Fig. 6", separator="; ")
+
+
+def _against_the_maps(
+    statement: _Statement,
+    sections: Mapping[str, Section],
+    value: float,
+    measured: str,
+    range_of: Callable[[Mapping[str, Section]], tuple[bool, str]],
+    *,
+    here: str,
+    separator: str,
+) -> Claim:
+    """Refuted where ``value`` is above `AGREEMENT` at the figure's own point; else confirmed, or
+    confirmed within the range that ``range_of`` reads off the validity maps (unknown without them)."""
     try:
-        exceeded, where = _pendulum_range(sections)
+        exceeded, where = range_of(sections)
     except _Missing as missing:
         exceeded, where = None, f"range unknown ({missing})"
     if value > AGREEMENT:
-        return statement.judged(value, AGREEMENT, Verdict.REFUTED, f"{measured}: above {_pct(AGREEMENT)} at Fig. 6; {where}")
+        return statement.judged(value, AGREEMENT, Verdict.REFUTED, f"{measured}: above {_pct(AGREEMENT)}{here}{separator}{where}")
     verdict = Verdict.CONFIRMED if exceeded is False else Verdict.CONFIRMED_WITHIN
-    return statement.judged(value, AGREEMENT, verdict, f"{measured}; {where}")
+    return statement.judged(value, AGREEMENT, verdict, f"{measured}{separator}{where}")
 
 
 # --- Fig. 3 and Fig. 4 --------------------------------------------------------------------
