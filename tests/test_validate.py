@@ -344,3 +344,15 @@ def test_every_goal_of_the_quick_report_states_its_source_and_the_advised_runs_a
     assert goals and all(goal["source"] in {s.value for s in GoalSource} and len(goal["why"]) > 10 for goal in goals)
     assert {check["name"].split(",")[0] for check in checks} == {"advised MuJoCo run's error / amplitude"}
     assert not any(goal["name"].startswith("advised") for goal in goals)
+
+
+def test_the_mu_law_goal_allows_twice_the_laws_next_order_term_measured_at_twice_mu(quick_report):
+    # chains: each preset run again at 2 mu; (error / law)(2 mu) - (error / law)(mu) is the law's
+    # next-order term c mu, and the goal's target is twice it (harness/report/chains.py).
+    section = quick_report.section("chains")
+    for name, case in section.numbers["cases"].items():
+        (goal,) = [g for g in section.goals if g.name.endswith(f", {name}")]
+        next_order = case["law_next_order_term"]
+        assert case["mujoco_over_law_at_double_mu"] - case["mujoco_over_law"] == pytest.approx(next_order, rel=1e-9)
+        assert goal.target == 2.0 * abs(next_order) > 0.0 and goal.source is GoalSource.PHYSICS
+        assert goal.value == abs(case["mujoco_over_law"] - 1.0)

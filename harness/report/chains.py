@@ -12,17 +12,23 @@ mu <sum_k s_k^2> / 2 (`harness.systems.oscillator.exact.junction_inertia_time_sc
 from __future__ import annotations
 
 from harness.report.section import Context, Goal, GoalSource, Section, Table
-from harness.report.time_histories import histories
+from harness.report.time_histories import run_point, histories
+from harness.studies.sweep import sweep
 
 #: The chain presets, by the names of their shipped scenario files.
 CASES = ("telli_kopmaz", "five_cubic", "soft_spring")
-#: How closely MuJoCo's x error must follow the generalised mu law (issue 11: 20 %).
-LAW_TOLERANCE = 0.2
+#: The law's next-order term is measured from a second run at this multiple of the scenario's mu:
+#: with x error = K mu (1 + c mu + ...), (error / law)(2 mu) - (error / law)(mu) = c mu, the
+#: size the first-order law leaves at mu. The goal allows it twice over.
+NEXT_ORDER_MU_FACTOR = 2.0
+NEXT_ORDER_MARGIN = 2.0
 
 
 def build_chains(context: Context) -> Section:
     """Run the chain presets; tabulate the derived source and MuJoCo against the law."""
     shown = histories(context, CASES, "chains")
+    doubled_points = [(name, {"mu": NEXT_ORDER_MU_FACTOR * run.prepared.options.mujoco.mu}) for name, run in shown.runs.items()]
+    doubled = dict(zip(shown.runs, sweep(run_point, doubled_points, executor=context.executor, label="chains at 2 mu")))
     rows, goals, numbers = [], [], {}
     for name, run in shown.runs.items():
         metrics = run.comparison.metrics
@@ -30,6 +36,8 @@ def build_chains(context: Context) -> Section:
         measured = metrics["mujoco"].errors["x"]
         predicted = run.details.mujoco_predicted_x_error
         ratio = measured / predicted
+        at_double = doubled[name]
+        next_order = at_double.comparison.metrics["mujoco"].errors["x"] / at_double.details.mujoco_predicted_x_error - ratio
         derived = metrics.get("derived")
         derived_period_error = (derived.period - exact) / exact if derived is not None else float("nan")
         derived_x_error = derived.errors["x"] / run.prepared.turning.x if derived is not None else float("nan")
@@ -42,6 +50,8 @@ def build_chains(context: Context) -> Section:
             "mujoco_x_error": measured,
             "mujoco_predicted_x_error": predicted,
             "mujoco_over_law": ratio,
+            "mujoco_over_law_at_double_mu": ratio + next_order,
+            "law_next_order_term": next_order,
         }
         rows.append(
             (
@@ -60,9 +70,10 @@ def build_chains(context: Context) -> Section:
             Goal(
                 f"MuJoCo x error / generalised mu law - 1, {name}",
                 abs(ratio - 1.0),
-                LAW_TOLERANCE,
-                source=GoalSource.USER,
-                why="issue 11's 20 %; the law's next-order term (O(mu) relative) is not measured yet",
+                NEXT_ORDER_MARGIN * abs(next_order),
+                source=GoalSource.PHYSICS,
+                why=f"twice the law's next-order term, c mu = {next_order:.3g}, measured by a run at "
+                f"{NEXT_ORDER_MU_FACTOR:g} mu: a first-order law leaves no more than that",
             )
         )
     table = Table(

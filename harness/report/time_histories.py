@@ -69,7 +69,7 @@ def run_case(name: str, **choices: str) -> Run:
     return execute(prepare_scenario(name, **choices))
 
 
-def _run_point(point: tuple[str, Mapping[str, str]]) -> Run:
+def run_point(point: tuple[str, Mapping[str, str]]) -> Run:
     """`run_case` of one (scenario, choices) point of a sweep."""
     case, choices = point
     return run_case(case, **choices)
@@ -213,7 +213,7 @@ def histories(context: Context, cases: tuple[str, ...], label: str) -> Histories
     executor), each in its own reading and in its system's other drawn ones; write each
     scenario's recording (its own run's) and each run's figure, named after the run."""
     readings = [(case, name, choices) for case in cases for name, choices in _readings(case)]
-    runs = sweep(_run_point, [(case, choices) for case, _, choices in readings], executor=context.executor, label=label)
+    runs = sweep(run_point, [(case, choices) for case, _, choices in readings], executor=context.executor, label=label)
     parts, figures, recordings, numbers, drawn = [], [], [], {}, {}
     for (_, name, choices), run in zip(readings, runs):
         recording = None if choices else f"{name}.rrd"
