@@ -356,3 +356,14 @@ def test_the_mu_law_goal_allows_twice_the_laws_next_order_term_measured_at_twice
         assert case["mujoco_over_law_at_double_mu"] - case["mujoco_over_law"] == pytest.approx(next_order, rel=1e-9)
         assert goal.target == 2.0 * abs(next_order) > 0.0 and goal.source is GoalSource.PHYSICS
         assert goal.value == abs(case["mujoco_over_law"] - 1.0)
+
+
+def test_every_section_that_draws_from_a_grid_states_it_in_its_body_and_its_numbers(quick_report):
+    # issue 17, part 4: "each section states its grid", in the Markdown and in report.json.
+    report = json.loads((quick_report.out / "report.json").read_text())
+    for key, section in report["sections"].items():
+        if key in ("errata", "time_histories"):  # no grid: a table of items; runs with their own counts
+            continue
+        assert "grid" in section["numbers"], key
+        assert "Grid: " in quick_report.section(key).body, key
+    assert report["sections"]["time_histories"]["numbers"]["drawn"]

@@ -84,6 +84,7 @@ def build_chains(context: Context) -> Section:
         rows=tuple(rows),
     )
     body = (
+        f"Grid: the {len(CASES)} chain presets, each at its scenario's mu and at {NEXT_ORDER_MU_FACTOR:g} mu.\n\n"
         "The chain presets, each run as `harness run NAME` runs it. The formula source is the second-order "
         "Lindstedt-Poincare solution derived by sympy for the chain's own laws (`derived`; the MSM (29)-(33) is "
         "for the paper's two cubic springs). MuJoCo has N - 1 junction bodies of mass mu m; its x error is held "
@@ -97,7 +98,7 @@ def build_chains(context: Context) -> Section:
         title="Springs in series: other laws, N springs",
         body=body,
         figures=shown.figures,
-        numbers={"cases": numbers, "runs": shown.numbers},
+        numbers={"cases": numbers, "runs": shown.numbers, "grid": {"presets": len(CASES), "mu": 2}},
         goals=tuple(goals),
         recordings=shown.recordings,
     )

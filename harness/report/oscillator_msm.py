@@ -344,6 +344,7 @@ def build_fig4(context: Context) -> Section:
         else "none"
     )
     body = (
+        f"Grid: {len(points)} values of lam, log-spaced over {lam_range}; the closed forms at {FIG4_CURVE_POINTS}.\n\n"
         f"The period and amplitude of Fig. 4 (alpha1 = {study.FIG4_ALPHA1:g}, alpha2 = {study.FIG4_ALPHA2:g}, b0 = "
         f"{b0:g}, psi0 = 0): the exact period by quadrature at {len(points)} values of lam, log-spaced over "
         f"{lam_range} (the paper gives no range); (33) and A = z0 of (31) are closed forms, drawn at "
@@ -364,6 +365,7 @@ def build_fig4(context: Context) -> Section:
         "alpha2": study.FIG4_ALPHA2,
         "b0": b0,
         "lam_range": list(study.FIG4_LAM_RANGE),
+        "grid": {"lam": len(points), "closed_form_lam": FIG4_CURVE_POINTS},
         "lam": lam.tolist(),
         "eq33_period": eq33.tolist(),
         "exact_period": exact.tolist(),

@@ -290,7 +290,7 @@ def build_fig7_8(context: Context) -> Section:
         f"(mu = 1e-4, RK4) ran on {numbers['mujoco_runs']} of the points and differs from the reference by at most "
         f"{numbers['mujoco_largest_relative_gap']:.2g} relative. (41)-(43) are refused within |4 w^2 - 1| < "
         f"{study.RESONANCE_MARGIN:g} (w in [{study.RESONANCE_BAND[0]:.4g}, {study.RESONANCE_BAND[1]:.4g}]), where "
-        "the curves break. The grid: the formula at "
+        "the curves break.\n\nGrid: the formula at "
         f"{grid['formula_lam_points']} lam and {grid['formula_w_points']} w values ({grid['formula_w_refused']} of "
         "them refused, left blank), the reference (per variant) at "
         f"{grid['reference_lam_points']} lam and {grid['reference_w_points']} w values.\n\n"

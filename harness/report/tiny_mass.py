@@ -475,7 +475,13 @@ def build_tiny_mass(context: Context) -> Section:
         "step_sweep": _step_numbers(result.steps),
         "corrections": {c.preset: _correction_numbers(c) for c in result.corrections},
         "wall_seconds": dict(result.wall_seconds),
+        "grid": {"mu": len(config.mus), "timestep": len(config.fractions) + 1},
     }
+    grid = (
+        f"Grid: {len(config.mus)} values of mu ({', '.join(f'{mu:g}' for mu in config.mus)}) per preset; "
+        f"{len(config.fractions) + 1} timesteps per integrator, at {', '.join(f'{f:g}' for f in config.fractions)} "
+        f"of its stability limit and {config.beyond:g} beyond it."
+    )
     figures = (
         _draw_mass(result.mass, context),
         _draw_steps(result.steps, context),
@@ -487,7 +493,7 @@ def build_tiny_mass(context: Context) -> Section:
     return Section(
         key=KEY,
         title="The tiny junction mass",
-        body=_body(result, goals, numbers),
+        body=grid + "\n\n" + _body(result, goals, numbers),
         figures=figures,
         numbers=numbers,
         goals=goals,

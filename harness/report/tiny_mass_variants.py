@@ -151,8 +151,14 @@ def build_tiny_mass_variants(context: Context) -> Section:
             for a in advice_numbers
         ),
     )
+    steps = sorted({steps for n in eliminated_numbers.values() for steps in n["convergence_steps_per_period"]})
+    grid = (
+        f"Grid: the eliminated junction's convergence at N = {', '.join(str(n) for n in steps)} steps per period; "
+        f"advice at {len(advice_numbers)} targets ({', '.join(format(a['target'], 'g') for a in advice_numbers)})."
+    )
     body = "\n\n".join(
         [
+            grid,
             "**The junction eliminated inside the callback** (source `mujoco_eliminated`). One slide joint carries "
             "the body; at every call the passive callback solves the junction balance f1(z1) = f2(x - z1) by a "
             "safeguarded Newton iteration, warm-started from its last solve, to round-off, and applies -F. The "
@@ -206,6 +212,10 @@ def build_tiny_mass_variants(context: Context) -> Section:
             "eliminated": eliminated_numbers,
             "advice": advice_numbers,
             "rule_target": eliminated.DEFAULT_TARGET,
+            "grid": {
+                "convergence_steps_per_period": {name: n["convergence_steps_per_period"] for name, n in eliminated_numbers.items()},
+                "advice_targets": [a["target"] for a in advice_numbers],
+            },
             "rule_coefficient": eliminated.STEP_ERROR[Integrator.RK4].coefficient,
         },
         goals=goals,
