@@ -447,7 +447,7 @@ def test_a_law_other_than_the_cubic_keeps_the_python_right_hand_side():
 
 
 def test_the_dense_output_evaluated_at_once_is_scipys_bit_for_bit():
-    # harness.solvers.reference.driver.Dop853Dense against the OdeSolution it is built from, in
+    # harness.solvers.reference.driver.DenseDop853 against the OdeSolution it is built from, in
     # this process: the same segment lookup and the same elementwise operations, so equal bits.
     # The times include the step times themselves (the lookup's ties), times before and after
     # the run (the first and last segment extrapolate), and more times than one pass takes.
@@ -457,9 +457,9 @@ def test_the_dense_output_evaluated_at_once_is_scipys_bit_for_bit():
 
     rhs = reduced_rhs(FIG6.chain, FIG6.w, 1.0)
     result = integrate.solve_ivp(rhs, (0.0, 30.0), [FIG6.w**2 + 0.1, 0.0, 0.3, 0.0], method="DOP853", rtol=1e-10, dense_output=True)
-    dense = driver.Dop853Dense(result.sol)
+    dense = driver.DenseDop853.of_scipy(result.sol, result.nfev)
     rng = np.random.default_rng(16)
     t = np.concatenate([result.sol.ts, [-0.5, 30.5], rng.uniform(0.0, 30.0, driver.DENSE_CHUNK + 1000)])
     assert np.array_equal(dense(t), result.sol(t))
-    with pytest.raises(ValueError, match="t must be 1-D"):
+    with pytest.raises(ValueError, match="t must be a float or 1-D"):
         dense(np.zeros((2, 2)))

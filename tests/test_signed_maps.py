@@ -17,6 +17,7 @@ from matplotlib.colors import LogNorm, Normalize, SymLogNorm
 from matplotlib.contour import ContourSet
 
 from harness.report import oscillator_msm as report
+from harness.report import figures as report_figures
 from harness.report.figures import new_figure
 from harness.report.section import Context
 from harness.studies import oscillator_msm as study
@@ -68,7 +69,7 @@ def _assert_signed_scale(mesh: QuadMesh, floor: float) -> None:
     assert isinstance(norm, SymLogNorm)
     assert norm.vmin == -norm.vmax == -1.0 and norm.linthresh == floor
     assert norm(0.0) == 0.5  # centred: 0 is the middle (white) of the diverging map
-    assert mesh.get_cmap().name == report.SIGNED_CMAP == "RdBu_r"
+    assert mesh.get_cmap().name == report_figures.SIGNED_CMAP == "RdBu_r"
 
 
 def _assert_signed_colorbar(mesh: QuadMesh, label: str) -> None:
@@ -142,7 +143,7 @@ def test_the_validity_maps_draw_both_period_errors_signed_and_the_waveform_error
         else:
             assert e33.max() < 0.0
         assert isinstance(waveform.norm, LogNorm) and not isinstance(waveform.norm, SymLogNorm)
-        assert waveform.get_cmap().name == report.UNSIGNED_CMAP == "viridis"
+        assert waveform.get_cmap().name == report_figures.UNSIGNED_CMAP == "viridis"
         assert waveform.get_array().min() >= report.COLOUR_FLOOR  # |error|, floored: no sign to show
     caption = section.figures[0].caption
     assert "signed period error (T - T_exact) / T_exact" in caption and "unsigned, so on a sequential log scale" in caption
@@ -231,8 +232,6 @@ def _synthetic_pendulum_map(signed_z: np.ndarray):
         variant=Variant.PRINTED,
         ws=np.linspace(0.3, 0.98, shape[1]),
         scales=np.geomspace(0.125, 1.0, shape[0]),
-        period_error_z=np.abs(signed_z),
-        period_error_phi=np.abs(0.5 * signed_z),
         signed_period_error_z=signed_z,
         signed_period_error_phi=0.5 * signed_z,
         uncertainty_z=np.full(shape, 1e-6),

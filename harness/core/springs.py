@@ -438,6 +438,12 @@ class TurningPoint:
         """The lower turning point's x, -x for a symmetric motion."""
         return -self.x if self.lower is None else self.lower.x
 
+    @property
+    def least_elongations(self) -> tuple[float, ...]:
+        """Each spring's least elongation over the motion: the lower turning point's, minus its
+        amplitude for a symmetric motion."""
+        return tuple(-z for z in self.elongations) if self.lower is None else self.lower.elongations
+
 
 # --- the massless junctions of a chain ---------------------------------------------------------
 

@@ -12,7 +12,8 @@ mu <sum_k s_k^2> / 2 (`harness.systems.oscillator.exact.junction_inertia_time_sc
 from __future__ import annotations
 
 from harness.report.section import Context, Goal, GoalSource, Section, Table
-from harness.report.time_histories import run_point, histories
+from harness.report.time_histories import histories, run_point
+from harness.runs.base import Run
 from harness.studies.sweep import sweep
 
 #: The chain presets, by the names of their shipped scenario files.
@@ -22,6 +23,11 @@ CASES = ("telli_kopmaz", "five_cubic", "soft_spring")
 #: size the first-order law leaves at mu. The goal allows it twice over.
 NEXT_ORDER_MU_FACTOR = 2.0
 NEXT_ORDER_MARGIN = 2.0
+
+
+def _over_law(run: Run) -> float:
+    """MuJoCo's x error over what the first-order law of the junctions' inertia predicts."""
+    return run.comparison.metrics["mujoco"].errors["x"] / run.details.mujoco_predicted_x_error
 
 
 def build_chains(context: Context) -> Section:
@@ -35,9 +41,8 @@ def build_chains(context: Context) -> Section:
         exact = run.prepared.exact_period
         measured = metrics["mujoco"].errors["x"]
         predicted = run.details.mujoco_predicted_x_error
-        ratio = measured / predicted
-        at_double = doubled[name]
-        next_order = at_double.comparison.metrics["mujoco"].errors["x"] / at_double.details.mujoco_predicted_x_error - ratio
+        ratio = _over_law(run)
+        next_order = _over_law(doubled[name]) - ratio
         derived = metrics.get("derived")
         derived_period_error = (derived.period - exact) / exact if derived is not None else float("nan")
         derived_x_error = derived.errors["x"] / run.prepared.turning.x if derived is not None else float("nan")

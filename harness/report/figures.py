@@ -12,7 +12,9 @@ import math  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 from matplotlib.collections import QuadMesh  # noqa: E402
+from matplotlib.colors import LogNorm, SymLogNorm  # noqa: E402
 from matplotlib.figure import Figure as MplFigure  # noqa: E402
 
 from harness.report.section import Context, Figure  # noqa: E402
@@ -43,6 +45,13 @@ def signed_levels(levels: Sequence[float]) -> tuple[float, ...]:
     return tuple(sorted(sign * level for level in levels for sign in (-1.0, 1.0)))
 
 
+def contour_styles(levels: Sequence[float]) -> list[str]:
+    """Line styles of error contours at ``levels`` (of either sign): the smallest |level|
+    dashed, the others solid (1 % dashed, 10 % solid)."""
+    smallest = min(abs(level) for level in levels)
+    return ["--" if abs(level) == smallest else "-" for level in levels]
+
+
 def signed_colorbar(figure: MplFigure, mesh: QuadMesh, axes, label: str) -> None:
     """The colour bar of a signed map (a `SymLogNorm` from -vmax to vmax), ticked at 0 and at
     about five decades of either sign."""
@@ -57,3 +66,31 @@ def signed_colorbar(figure: MplFigure, mesh: QuadMesh, axes, label: str) -> None
 def indicative(shape: str) -> str:
     """How a map on a quick grid is labelled: a picture, not a measurement of areas."""
     return f"indicative (quick grid {shape})"
+
+
+def error_mesh(axes, x, y, values: np.ndarray, *, signed: bool, floor: float) -> QuadMesh:
+    """An error map on the colour scale of its kind; NaN cells show the axes' face colour.
+
+    Signed: the values as they are, on a symmetric log scale over [-1, 1], linear within
+    +-``floor``, with a diverging colour map. Unsigned: |values| on a log scale over [floor, 1]
+    (below ``floor`` drawn at it), with a sequential one.
+    """
+    if signed:
+        shown, norm, cmap = np.ma.masked_invalid(values), SymLogNorm(floor, vmin=-1.0, vmax=1.0, base=10), SIGNED_CMAP
+    else:
+        shown, norm, cmap = np.ma.masked_invalid(np.clip(np.abs(values), floor, 1.0)), LogNorm(floor, 1.0), UNSIGNED_CMAP
+    return axes.pcolormesh(x, y, shown, norm=norm, cmap=cmap, shading="nearest")
+
+
+def error_contours(axes, x, y, mesh: QuadMesh, levels: Sequence[float]) -> None:
+    """Contours of ``mesh``'s values at ``levels`` (of both signs on a signed map: `signed_levels`),
+    labelled in %; none where the map has too few defined cells to draw them."""
+    shown = np.ma.masked_invalid(mesh.get_array()).reshape(len(y), len(x))
+    if min(shown.shape) < 2 or np.count_nonzero(~np.ma.getmaskarray(shown)) < 4:
+        return
+    signed = isinstance(mesh.norm, SymLogNorm)
+    drawn_levels = signed_levels(levels) if signed else tuple(levels)
+    drawn = axes.contour(
+        x, y, shown, levels=drawn_levels, colors="k" if signed else "white", linestyles=contour_styles(drawn_levels), linewidths=1.2
+    )
+    axes.clabel(drawn, fmt=lambda level: f"{100 * level:{'+' if signed else ''}g} %", fontsize="small")

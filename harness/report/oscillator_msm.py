@@ -16,12 +16,12 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.collections import QuadMesh
-from matplotlib.colors import ListedColormap, LogNorm, SymLogNorm
+from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.patches import Patch
 
 from harness.report.figures import (
-    SIGNED_CMAP,
-    UNSIGNED_CMAP,
+    error_contours,
+    error_mesh,
     indicative,
     new_figure,
     save_figure,
@@ -50,8 +50,6 @@ COLOUR_FLOOR = 1e-10
 #: Fig. 3's floor: its errors lie within a few decades of 1 % except along the line C = 0
 #: where (33) turns from short to long, which a 1e-10 floor would stretch the scale for.
 FIG3_COLOUR_FLOOR = 1e-5
-#: Line style of the contours at each of `study.LEVELS`, of either sign: 1 % dashed, 10 % solid.
-LEVEL_STYLES = dict(zip(study.LEVELS, ("--", "-")))
 #: Significant digits of the grids stored in report.json (keeps the file small; the quoted
 #: numbers are stored in full).
 GRID_DIGITS = 4
@@ -121,31 +119,18 @@ def _error_numbers(summary: study.ErrorSummary, *, areas: bool) -> dict:
 def _error_map(
     axes, period_map: study.PeriodMap, values: np.ndarray, *, signed: bool, floor: float, contours: bool
 ) -> QuadMesh:
-    """One error field of ``period_map`` with the mask, on the colour scale of its kind.
-
-    Signed: the values as they are, on a symmetric log scale over [-1, 1] (linear within
-    +-floor), contours at -+`study.LEVELS`. Unsigned: |values| on a log scale over [floor, 1]
-    (below floor drawn at it), contours at `study.LEVELS`. ``contours`` False draws none.
-    """
+    """One error field of ``period_map`` with the mask (`error_mesh`), contours at
+    `study.LEVELS` (of both signs if signed) unless ``contours`` is False."""
     x, y = np.array(period_map.x), np.array(period_map.y)
-    if signed:
-        shown = np.ma.masked_invalid(values)
-        norm, cmap, levels, line = SymLogNorm(floor, vmin=-1.0, vmax=1.0, base=10), SIGNED_CMAP, signed_levels(study.LEVELS), "k"
-    else:
-        shown = np.ma.masked_invalid(np.clip(np.abs(values), floor, 1.0))
-        norm, cmap, levels, line = LogNorm(floor, 1.0), UNSIGNED_CMAP, study.LEVELS, "white"
     axes.set_facecolor(MASK_COLOUR)
-    mesh = axes.pcolormesh(x, y, shown, norm=norm, cmap=cmap, shading="nearest")
+    mesh = error_mesh(axes, x, y, values, signed=signed, floor=floor)
     # Points that are not masked but have no value (the corrected period where 1 + C b0^4 <= 0).
     undefined = ~period_map.folded & ~np.isfinite(values)
     if undefined.any():
         cells = np.ma.masked_where(~undefined, np.ones(values.shape))
         axes.pcolormesh(x, y, cells, cmap=ListedColormap([UNDEFINED_COLOUR]), shading="nearest")
-    if contours and np.count_nonzero(~np.ma.getmaskarray(shown)) >= 4:
-        drawn = axes.contour(
-            x, y, shown, levels=levels, colors=line, linestyles=[LEVEL_STYLES[abs(level)] for level in levels], linewidths=1.2
-        )
-        axes.clabel(drawn, fmt=lambda level: f"{100 * level:{'+' if signed else ''}g} %", fontsize="small")
+    if contours:
+        error_contours(axes, x, y, mesh, study.LEVELS)
     return mesh
 
 
@@ -344,11 +329,11 @@ def build_fig4(context: Context) -> Section:
         else "none"
     )
     body = (
-        f"Grid: {len(points)} values of lam, log-spaced over {lam_range}; the closed forms at {FIG4_CURVE_POINTS}.\n\n"
+        f"Grid: the exact period by quadrature at {len(points)} values of lam, log-spaced over {lam_range} (the paper "
+        f"gives no range); (33) and A = z0 of (31), closed forms, drawn at {FIG4_CURVE_POINTS} values over the same "
+        "range.\n\n"
         f"The period and amplitude of Fig. 4 (alpha1 = {study.FIG4_ALPHA1:g}, alpha2 = {study.FIG4_ALPHA2:g}, b0 = "
-        f"{b0:g}, psi0 = 0): the exact period by quadrature at {len(points)} values of lam, log-spaced over "
-        f"{lam_range} (the paper gives no range); (33) and A = z0 of (31) are closed forms, drawn at "
-        f"{FIG4_CURVE_POINTS} values over the same range.\n\n"
+        f"{b0:g}, psi0 = 0).\n\n"
         f"- {fold_text}.\n"
         f"- Extrema of the curves (zeros of dT33/dlam and dA/dlam by brentq, bracketed on {study.FIG4_SCAN} "
         f"log-spaced lam; the fold likewise): {extrema_text}. Zeros beyond the fold: {beyond_text}.\n"

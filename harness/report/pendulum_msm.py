@@ -12,9 +12,7 @@ import numpy as np
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
 
-from matplotlib.colors import SymLogNorm
-
-from harness.report.figures import SIGNED_CMAP, UNSIGNED_CMAP, indicative, new_figure, save_figure, signed_colorbar, signed_levels
+from harness.report.figures import error_contours, error_mesh, indicative, new_figure, save_figure, signed_colorbar
 from harness.report.section import Context, Section, Table
 from harness.solvers.msm.pendulum import Variant
 from harness.studies import pendulum_msm as study
@@ -28,9 +26,9 @@ FIG7_8_RESOLUTION = {True: (81, 2, 1, 1), False: (81, 16, 16, 3)}
 #: Points of the validity map (w, amplitude scale; Fig. 6's point added), and its variant.
 VALIDITY_RESOLUTION = {True: (2, 1), False: (12, 7)}
 VALIDITY_VARIANT = Variant.PRINTED
-#: Where the diverging scale of the signed period errors turns linear (SymLogNorm's linthresh):
-#: the map's errors lie between 4e-5 and 0.7 (a quick report, measured), so 1e-5 keeps them all
-#: on the logarithmic part.
+#: Floor of the maps' colour scales: the signed one turns linear within it (SymLogNorm's
+#: linthresh), the unsigned one draws errors below it at it. The map's errors lie between 4e-5
+#: and 0.7 (a quick report, measured), so 1e-5 keeps them all on the logarithmic part.
 VALIDITY_COLOUR_FLOOR = 1e-5
 COLOURS = {Variant.PRINTED: "tab:orange", Variant.CORRECTED: "tab:green"}
 MOTIONS = {"z": "T_z (longitudinal)", "phi": "T_phi (swing)"}
@@ -328,29 +326,13 @@ def _draw_maps(result: study.ValidityMap, context: Context):
     figure, axes = new_figure(3, 1, width=4.6, height=3.8)
     for column, (values, title, signed) in enumerate(maps):
         ax = axes[0][column]
+        mesh = error_mesh(ax, result.ws, result.scales, values, signed=signed, floor=VALIDITY_COLOUR_FLOOR)
         if signed:
-            norm = SymLogNorm(VALIDITY_COLOUR_FLOOR, vmin=-1.0, vmax=1.0, base=10)
-            mesh = ax.pcolormesh(
-                result.ws, result.scales, np.ma.masked_invalid(values), norm=norm, cmap=SIGNED_CMAP, shading="nearest"
-            )
             signed_colorbar(figure, mesh, ax, "(formula - reference) / reference  (> 0: (41)-(43) long)")
-            levels = signed_levels(study.LEVELS)
         else:
-            mesh = ax.pcolormesh(
-                result.ws, result.scales, np.ma.masked_invalid(np.log10(np.maximum(values, 1e-8))), shading="nearest", cmap=UNSIGNED_CMAP
-            )
-            figure.colorbar(mesh, ax=ax, label="log10 error")
-            levels = study.LEVELS
-        if not quick and min(values.shape) >= 2:
-            contours = ax.contour(
-                result.ws,
-                result.scales,
-                np.ma.masked_invalid(values),
-                levels=list(levels),
-                colors="k",
-                linestyles=["--" if abs(level) == study.LEVELS[0] else "-" for level in levels],
-            )
-            ax.clabel(contours, fmt=lambda level: f"{100 * level:{'+' if signed else ''}g} %", fontsize="small")
+            figure.colorbar(mesh, ax=ax, label="max |difference| / max |reference|", extend="min")
+        if not quick:
+            error_contours(ax, result.ws, result.scales, mesh, study.LEVELS)
         unresolved = ~result.resolved & result.has_state
         w_grid, s_grid = np.meshgrid(result.ws, result.scales)
         ax.plot(w_grid[unresolved], s_grid[unresolved], "k.", ms=3, label="lines unresolved")

@@ -62,7 +62,6 @@ class Table:
         return "\n".join([line(self.header), line(["---"] * len(self.header)), *(line(row) for row in self.rows)])
 
 
-@dataclasses.dataclass(frozen=True)
 class GoalSource(enum.Enum):
     """Where a goal's target comes from."""
 

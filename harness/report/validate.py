@@ -59,12 +59,17 @@ class Report:
     @property
     def goals(self) -> tuple[Goal, ...]:
         """Every section's goals, checks (`Goal.by_construction`) left out."""
-        return tuple(goal for section in self.sections for goal in section.goals if not goal.by_construction)
+        return _judged([goal for section in self.sections for goal in section.goals], checks=False)
 
     @property
     def checks(self) -> tuple[Goal, ...]:
         """The numbers made to meet their targets (an advised run): checks of a construction."""
-        return tuple(goal for section in self.sections for goal in section.goals if goal.by_construction)
+        return _judged([goal for section in self.sections for goal in section.goals], checks=True)
+
+
+def _judged(goals: Sequence[Goal], *, checks: bool) -> tuple[Goal, ...]:
+    """The checks (`Goal.by_construction`) among ``goals``, or the goals proper."""
+    return tuple(goal for goal in goals if goal.by_construction == checks)
 
 
 def section_builders() -> list[Callable[[Context], Section]]:
@@ -92,8 +97,8 @@ def report_json(report: Report, *, quick: bool) -> str:
             "wall_seconds": section.wall_seconds,
             "figures": [dataclasses.asdict(figure) for figure in section.figures],
             "recordings": list(section.recordings),
-            "goals": [_goal_json(goal) for goal in section.goals if not goal.by_construction],
-            "checks": [_goal_json(goal) for goal in section.goals if goal.by_construction],
+            "goals": [_goal_json(goal) for goal in _judged(section.goals, checks=False)],
+            "checks": [_goal_json(goal) for goal in _judged(section.goals, checks=True)],
             "numbers": section.numbers,
         }
         for section in report.sections

@@ -180,8 +180,7 @@ SLOPE_CHECK_POINTS = (0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
 
 def _check_user_slopes(chain: SeriesChain, turning: TurningPoint) -> None:
     """Refuse a user law whose slope is not its force's derivative where this motion takes it."""
-    least = turning.lower.elongations if turning.lower is not None else [-z for z in turning.elongations]
-    for law, low, high in zip(chain.springs, least, turning.elongations):
+    for law, low, high in zip(chain.springs, turning.least_elongations, turning.elongations):
         if isinstance(law, FunctionSpring):
             law.check_slope([low + fraction * (high - low) for fraction in SLOPE_CHECK_POINTS])
 
@@ -213,9 +212,7 @@ def _flags(
     prepared: PreparedOscillator, mujoco_solution, msm_solution, waveform_errors, *, reason: str
 ) -> tuple[Flag, ...]:
     turning = prepared.turning
-    # Odd laws move symmetrically: each spring's least elongation is minus its amplitude.
-    least = turning.lower.elongations if turning.lower is not None else [-z for z in turning.elongations]
-    flags = negative_length_flags(prepared.scaled.case.params.rest_lengths, least, unit="L")
+    flags = negative_length_flags(prepared.scaled.case.params.rest_lengths, turning.least_elongations, unit="L")
     if not prepared.inversion.applicable:
         flags.append(Flag(FlagKind.MSM_NOT_APPLICABLE, f"MSM not applicable: {reason}"))
     elif msm_solution is not None:

@@ -170,10 +170,8 @@ def solve_point(spec: PointSpec) -> PointResult:
         else nan
     )
     waveform = _waveform_error(params, amplitude, state, period, spec.waveform_periods) if spec.waveform_periods else nan
-    # Odd laws move symmetrically: each spring's least elongation is minus its amplitude (as in
-    # `harness.runs.oscillator`'s flags).
-    least = turning.lower.elongations if turning.lower is not None else [-z for z in turning.elongations]
-    shortest = min(rest + z for rest, z in zip(params.rest_lengths, least))
+    # As `harness run` flags a spring compressed past zero length (`harness.runs.oscillator`).
+    shortest = min(rest + z for rest, z in zip(params.rest_lengths, turning.least_elongations))
     return PointResult(spec, None, eq33, period, improved, turning.x, _msm_amplitude(params, b0), waveform, shortest)
 
 
@@ -319,12 +317,12 @@ class Fig4Extrema:
     beyond_fold: tuple[Extremum, ...]
 
 
-def _sign_changes(function: Callable[[float], float], grid: np.ndarray) -> list[tuple[float, float]]:
+def _sign_changes(function: Callable[[float], float], grid: np.ndarray, *, rtol: float = 1e-13) -> list[tuple[float, float]]:
     """(zero, ``function`` at the grid point below it) for each sign change of ``function`` on
-    ``grid``, the zero refined by `brentq`."""
+    ``grid``, the zero refined by `brentq` (xtol 1e-14, ``rtol``)."""
     values = np.array([function(float(x)) for x in grid])
     changes = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))
-    return [(float(optimize.brentq(function, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-13)), float(values[i])) for i in changes]
+    return [(float(optimize.brentq(function, grid[i], grid[i + 1], xtol=1e-14, rtol=rtol)), float(values[i])) for i in changes]
 
 
 def _fold_distance(lam: float) -> float:
@@ -398,10 +396,7 @@ def coefficient_zeros(plane: Slice) -> tuple[float, ...]:
     def coefficient(value: float) -> float:
         return asymptotics.period_error_coefficient(plane.params(value))
 
-    grid = np.geomspace(*SLICE_RANGES[plane], _ZERO_SCAN)
-    values = np.array([coefficient(float(v)) for v in grid])
-    changes = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))
-    return tuple(float(optimize.brentq(coefficient, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-12)) for i in changes)
+    return tuple(zero for zero, _ in _sign_changes(coefficient, np.geomspace(*SLICE_RANGES[plane], _ZERO_SCAN), rtol=1e-12))
 
 
 def validity_map(

@@ -336,20 +336,29 @@ def fig7_8_study(
 class ValidityMap:
     """Errors over (w, s) at lam = `FIG8_LAM`, amplitudes s (`A10`, `A20`), one variant.
 
-    Arrays are indexed [scale, w].
+    Arrays are indexed [scale, w]; the period errors are signed, (formula - reference) / reference
+    (`PointResult.signed_period_errors`), and their magnitudes are `period_error_z`, `period_error_phi`.
     """
 
     variant: Variant
     ws: np.ndarray
     scales: np.ndarray
-    period_error_z: np.ndarray
-    period_error_phi: np.ndarray
     signed_period_error_z: np.ndarray
     signed_period_error_phi: np.ndarray
     uncertainty_z: np.ndarray
     uncertainty_phi: np.ndarray
     waveform_error: np.ndarray
     resolved: np.ndarray
+
+    @property
+    def period_error_z(self) -> np.ndarray:
+        """|formula - reference| / reference of T_z (`PointResult.period_errors`)."""
+        return np.abs(self.signed_period_error_z)
+
+    @property
+    def period_error_phi(self) -> np.ndarray:
+        """|formula - reference| / reference of T_phi."""
+        return np.abs(self.signed_period_error_phi)
 
     @property
     def has_state(self) -> np.ndarray:
@@ -374,8 +383,6 @@ def validity_study(
         variant=variant,
         ws=ws,
         scales=scales,
-        period_error_z=grid(lambda r: r.period_errors["z"]),
-        period_error_phi=grid(lambda r: r.period_errors["phi"]),
         signed_period_error_z=grid(lambda r: r.signed_period_errors["z"]),
         signed_period_error_phi=grid(lambda r: r.signed_period_errors["phi"]),
         uncertainty_z=grid(lambda r: r.relative_uncertainties["z"]),

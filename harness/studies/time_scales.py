@@ -393,25 +393,22 @@ def _compare(terms: tuple[Term, ...], two: tuple[int, ...], order: int) -> TimeS
     padded = [h + (sp.Integer(0),) * (count - len(h)) for h in (reduced.harmonics, full.harmonics)]
     same_waveform = all(_identical(a, b) for a, b in zip(*padded, strict=True))
     no_residue = all(r == 0 for r in reduced.secular_residues + full.secular_residues)
-    same_form = t1_drops_out and same_amplitude and same_frequency and same_waveform and no_residue
+    checks = {
+        "dA/dT1 = 0": t1_drops_out,
+        "amplitude equation": same_amplitude,
+        "frequency": same_frequency,
+        "waveform": same_waveform,
+        "no secular residue": no_residue,
+    }
+    same_form = all(checks.values())
     if same_form:
         statement = (
             f"to eps^{order}, scales {reduced.scales} and {full.scales} give identical amplitude equations, "
             f"frequency Omega = {full.frequency} and waveform; dA/dT1 = 0"
         )
     else:
-        failed = [
-            name
-            for name, ok in (
-                ("dA/dT1 = 0", t1_drops_out),
-                ("amplitude equation", same_amplitude),
-                ("frequency", same_frequency),
-                ("waveform", same_waveform),
-                ("no secular residue", no_residue),
-            )
-            if not ok
-        ]
-        statement = f"to eps^{order}, scales {reduced.scales} and {full.scales} differ in: {', '.join(failed)}"
+        failed = ", ".join(name for name, ok in checks.items() if not ok)
+        statement = f"to eps^{order}, scales {reduced.scales} and {full.scales} differ in: {failed}"
     return TimeScalesComparison(
         two=reduced,
         three=full,

@@ -15,7 +15,8 @@ numba port of the same algorithm, specialised to that 2-state system:
 * the dense output of ``DOP853._dense_output_impl``: three extra stages, the D matrix, and the
   7 x 2 coefficient block F per step evaluated as in ``Dop853DenseOutput``;
 * the segment lookup of ``OdeSolution.__call__`` (``np.searchsorted(ts, t, side="left")``,
-  clipped to the first/last segment), so `DenseDop853` can stand in for ``result.sol``.
+  clipped to the first/last segment), by `harness.solvers.reference.driver.DenseDop853`, which
+  scipy's runs share, so that it can stand in for ``result.sol``.
 
 Round-off. The right-hand side repeats ``SeriesChain.elongations`` / ``compliance`` operation
 by operation. The stage sums are plain left-to-right loops, while scipy forms them with
@@ -31,13 +32,14 @@ scipy) instead of raising ZeroDivisionError.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 
 import numba
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _coef
+
+from harness.solvers.reference.driver import DenseDop853
 
 N_STAGES = _coef.N_STAGES  # 12
 N_STAGES_EXTENDED = _coef.N_STAGES_EXTENDED  # 16
@@ -254,66 +256,6 @@ def _integrate(c, alpha, sq, F0, v0, t_end, rtol, atol0, atol1, max_step, A, B, 
             break
 
     return status, n, ts[: n + 1].copy(), y_olds[:n].copy(), Fs[:n].copy(), nfev, t
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class DenseDop853:
-    """Piecewise DOP853 interpolant on [ts[0], ts[-1]]; callable like scipy's ``OdeSolution``.
-
-    Attributes
-    ----------
-    ts : ndarray, shape (n + 1,)
-        Step boundaries (accepted step times), increasing.
-    y_old : ndarray, shape (n, 2)
-        State (F, v) at the start of each step.
-    h : ndarray, shape (n,)
-        Step sizes, ``ts[1:] - ts[:-1]`` (the ``h`` of ``Dop853DenseOutput``).
-    F : ndarray, shape (n, 7, 2)
-        Interpolation coefficients of each step (``Dop853DenseOutput.F``).
-    nfev : int
-        Right-hand-side evaluations, counted as scipy counts them.
-    """
-
-    ts: np.ndarray
-    y_old: np.ndarray
-    h: np.ndarray
-    F: np.ndarray
-    nfev: int
-
-    @property
-    def n_steps(self) -> int:
-        return len(self.h)
-
-    @property
-    def t_min(self) -> float:
-        return float(self.ts[0])
-
-    @property
-    def t_max(self) -> float:
-        return float(self.ts[-1])
-
-    def __call__(self, t) -> np.ndarray:
-        """(F, v) at the times ``t``: shape (2,) for a scalar, (2, len(t)) for a 1-D array."""
-        t = np.asarray(t, dtype=float)
-        if t.ndim > 1:
-            raise ValueError("`t` must be a float or a 1-D array.")
-        tt = np.atleast_1d(t)
-        # OdeSolution (ascending, alt_segment=False): side="left", so a step boundary belongs to
-        # the earlier segment; points outside [t_min, t_max] extrapolate the end segments.
-        segment = np.searchsorted(self.ts, tt, side="left") - 1
-        np.clip(segment, 0, self.n_steps - 1, out=segment)
-        x = ((tt - self.ts[segment]) / self.h[segment])[:, None]
-        coefficients = self.F[segment]  # (m, 7, 2)
-        y = np.zeros((len(tt), 2))
-        one_minus_x = 1.0 - x
-        for i in range(INTERPOLATOR_POWER):
-            y += coefficients[:, INTERPOLATOR_POWER - 1 - i, :]
-            if i % 2 == 0:
-                y *= x
-            else:
-                y *= one_minus_x
-        y += self.y_old[segment]
-        return y[0] if t.ndim == 0 else y.T
 
 
 def solve_cubic_chain(

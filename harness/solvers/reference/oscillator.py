@@ -139,14 +139,13 @@ def solve_reference(
         dense = dop853.solve_cubic_chain(
             np.array(chain.stiffnesses), np.array(alphas), (force0, v0), t_end, rtol=rtol, atol=rtol * scale, max_step=max_step
         )
-        nfev = dense.nfev
     else:
-        dense, nfev = integrate_dop853(reduced_rhs(chain), [force0, v0], t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
+        dense = integrate_dop853(reduced_rhs(chain), [force0, v0], t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
     return ReferenceSolution(
         chain=chain,
         turning=turning,
         exact_period=exact_period,
         t_end=t_end,
-        nfev=nfev,
+        nfev=dense.nfev,
         _dense=dense,
     )

@@ -113,9 +113,9 @@ def solve_chain_pendulum(
     from harness.solvers.reference.pendulum_rhs import compiled_rhs
 
     rhs = compiled_rhs(chain, w, rest_radius) or reduced_rhs(chain, w, rest_radius)
-    dense, nfev = integrate_dop853(rhs, y0, t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
+    dense = integrate_dop853(rhs, y0, t_end, rtol=rtol, atol=rtol * scale, max_step=max_step)
     return PendulumReferenceSolution(
-        chain=chain, w=w, rest_radius=rest_radius, t_end=t_end, nfev=nfev, _dense=dense, source=source
+        chain=chain, w=w, rest_radius=rest_radius, t_end=t_end, nfev=dense.nfev, _dense=dense, source=source
     )
 
 
